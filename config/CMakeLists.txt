@@ -1,0 +1,1 @@
+install(FILES seampos.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/seampos)

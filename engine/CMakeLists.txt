@@ -1,0 +1,9 @@
+add_library(seampos_engine STATIC
+    arbiter.cpp
+    engine.cpp
+    fix.cpp
+    frame.cpp
+)
+target_link_libraries(seampos_engine
+    PUBLIC seampos_hal Eigen3::Eigen PkgConfig::GEOGRAPHICLIB
+    PRIVATE seampos_warnings)

@@ -1,0 +1,37 @@
+// Picks, per epoch, the best solution available and turns it into a Fix.
+// Only GNSS exists so far; later modules add candidates beside it.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+
+#include "engine/fix.hpp"
+#include "engine/frame.hpp"
+#include "hal/measurement.hpp"
+
+namespace seampos::engine {
+
+// How a GNSS fix's covariance is built when the receiver sends no GST:
+// sigma_horizontal_axis = HDOP * uere_m / sqrt(2)... see docs/gnss-error-model.md.
+struct GnssErrorModel {
+    double uere_m = 4.0;            // user-equivalent range error, autonomous fix (1 sigma)
+    double uere_dgps_m = 1.5;       // with differential corrections (GGA quality 2, 4, 5)
+    double default_hdop = 2.0;      // when a fix arrives with no DOP at all
+    double vdop_over_hdop = 1.7;    // when only HDOP is known
+};
+
+// The covariance (ENU, m^2) of a receiver fix per the model above.
+Eigen::Matrix3d gnss_covariance(const hal::GnssFix& g, const GnssErrorModel& model);
+
+class Arbiter {
+public:
+    explicit Arbiter(GnssErrorModel model) : model_(model) {}
+    // A fix for this GNSS epoch, or nothing when it carries no position.
+    std::optional<Fix> from_gnss(const hal::GnssFix& g, const LocalFrame& frame) const;
+
+private:
+    GnssErrorModel model_;
+};
+
+}  // namespace seampos::engine

@@ -1,0 +1,45 @@
+// Strong time types. Every timestamp is int64 nanoseconds tagged with the
+// clock it was read from, so a device-monotonic time can never be mixed with a
+// GNSS/UTC time (or an AP's TSF) without an explicit, reviewed conversion.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+
+namespace seampos::hal {
+
+enum class ClockDomain : std::uint8_t {
+    DeviceMonotonic,  // CLOCK_MONOTONIC of the device that took the measurement
+    Utc,              // UTC as given by GNSS (ns since 1970-01-01, POSIX: no leap seconds counted)
+    ApTsf,            // an access point's TSF clock
+    Bluetooth,        // a Bluetooth controller's native clock
+};
+
+// A clock tag usable with std::chrono::time_point. It has no now(): hal does no I/O.
+template <ClockDomain D>
+struct TaggedClock {
+    using rep = std::int64_t;
+    using period = std::nano;
+    using duration = std::chrono::nanoseconds;
+    using time_point = std::chrono::time_point<TaggedClock>;
+    static constexpr bool is_steady = D == ClockDomain::DeviceMonotonic;
+    static constexpr ClockDomain domain = D;
+};
+
+using MonoClock = TaggedClock<ClockDomain::DeviceMonotonic>;
+using UtcClock = TaggedClock<ClockDomain::Utc>;
+
+using Duration = std::chrono::nanoseconds;
+using MonoTime = MonoClock::time_point;
+using UtcTime = UtcClock::time_point;
+
+template <class Clock>
+constexpr std::int64_t to_ns(std::chrono::time_point<Clock> t) {
+    return t.time_since_epoch().count();
+}
+constexpr MonoTime mono_from_ns(std::int64_t ns) { return MonoTime{Duration{ns}}; }
+constexpr UtcTime utc_from_ns(std::int64_t ns) { return UtcTime{Duration{ns}}; }
+
+inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+
+}  // namespace seampos::hal
