@@ -13,7 +13,7 @@
 namespace seampos::engine {
 
 // How a GNSS fix's covariance is built when the receiver sends no GST:
-// sigma_horizontal_axis = HDOP * uere_m / sqrt(2)... see docs/gnss-error-model.md.
+// each horizontal axis gets variance HDOP^2 * UERE^2 / 2 (docs/engine.md).
 struct GnssErrorModel {
     double uere_m = 4.0;            // user-equivalent range error, autonomous fix (1 sigma)
     double uere_dgps_m = 1.5;       // with differential corrections (GGA quality 2, 4, 5)

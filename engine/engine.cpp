@@ -1,0 +1,55 @@
+#include "engine/engine.hpp"
+
+#include <type_traits>
+
+namespace seampos::engine {
+
+namespace {
+
+std::optional<Geodetic> geodetic_of(const hal::GnssFix& g) {
+    if (!g.lat_deg || !g.lon_deg) return std::nullopt;
+    if (g.mode != hal::FixMode::Fix2D && g.mode != hal::FixMode::Fix3D) return std::nullopt;
+    double h = 0.0;
+    if (g.mode == hal::FixMode::Fix3D && g.alt_msl_m) h = *g.alt_msl_m + g.geoid_sep_m.value_or(0.0);
+    return Geodetic{*g.lat_deg, *g.lon_deg, h};
+}
+
+}  // namespace
+
+Engine::Engine(EngineConfig config) : config_(config), arbiter_(config.gnss) {
+    if (config_.origin) frame_.emplace(*config_.origin);
+}
+
+std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
+    ++counters_.measurements;
+    return std::visit(
+        [this](const auto& meas) -> std::optional<Fix> {
+            using T = std::decay_t<decltype(meas)>;
+            if constexpr (std::is_same_v<T, hal::GnssFix>) {
+                return on_gnss(meas);
+            } else {
+                return std::nullopt;  // sky, PPS and source events feed later modules
+            }
+        },
+        m);
+}
+
+std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
+    if (!frame_) {
+        // The first usable fix anchors the local frame (DESIGN: "or the first good fix").
+        if (auto origin = geodetic_of(g)) frame_.emplace(*origin);
+    }
+    if (!frame_) {
+        ++counters_.gnss_without_position;
+        return std::nullopt;
+    }
+    auto fix = arbiter_.from_gnss(g, *frame_);
+    if (!fix) {
+        ++counters_.gnss_without_position;
+        return std::nullopt;
+    }
+    ++counters_.fixes;
+    return fix;
+}
+
+}  // namespace seampos::engine
