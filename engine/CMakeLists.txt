@@ -3,6 +3,7 @@ add_library(seampos_engine STATIC
     engine.cpp
     fix.cpp
     frame.cpp
+    time.cpp
 )
 target_link_libraries(seampos_engine
     PUBLIC seampos_hal Eigen3::Eigen PkgConfig::GEOGRAPHICLIB
