@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "drivers/gnss/nmea_epoch.hpp"
 #include "hal/source.hpp"
@@ -28,6 +29,7 @@ struct NmeaStreamCounters {
     std::uint64_t dropped_no_checksum = 0;
     std::uint64_t dropped_bad_checksum = 0;
     std::uint64_t dropped_overlong = 0;
+    std::uint64_t dropped_not_nmea = 0;     // non-empty line with no '$'/'!' at all
     std::uint64_t dropped_malformed = 0;    // framing ok, fields unusable
     std::uint64_t ignored_unsupported = 0;  // valid sentence of a type we do not use
     std::uint64_t fixes = 0;
@@ -58,6 +60,11 @@ private:
     bool discarding_overlong_ = false;
     EpochAssembler assembler_;
     NmeaStreamCounters counters_;
+    std::vector<nmea::LinePiece> pieces_;  // reused per line
+    std::vector<hal::Measurement> out_;    // reused per line
+
+    void decode_piece(const nmea::LinePiece& piece, hal::MonoTime t_rx);
+    void emit();
 };
 
 }  // namespace seampos::drivers::gnss
