@@ -25,13 +25,14 @@ constexpr double kTargetProbability = 0.95;
 
 // P(|x| <= r) for x ~ N(0, diag(var_a, var_b)). Integrates, over the first axis,
 // the probability that the second lies within the circle's chord; x = r sin(phi)
-// removes the square-root kink at the chord ends so Simpson's rule converges fast.
+// removes the square-root kink at the chord ends so Simpson's rule converges
+// fast, and the integrand's symmetry in phi halves the work.
 double probability_inside_circle(double r, double sigma_a, double sigma_b) {
-    constexpr int kIntervals = 256;  // even
-    const double h = std::numbers::pi / kIntervals;
+    constexpr int kIntervals = 128;  // even, over [0, pi/2]
+    const double h = (std::numbers::pi / 2.0) / kIntervals;
     double sum = 0.0;
     for (int i = 0; i <= kIntervals; ++i) {
-        const double phi = -std::numbers::pi / 2.0 + h * i;
+        const double phi = h * i;
         const double x = r * std::sin(phi);
         const double chord = r * std::cos(phi);
         const double density = std::exp(-0.5 * (x / sigma_a) * (x / sigma_a)) /
@@ -40,23 +41,31 @@ double probability_inside_circle(double r, double sigma_a, double sigma_b) {
         const double weight = (i == 0 || i == kIntervals) ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
         sum += weight * density * inside * chord;
     }
-    return sum * h / 3.0;
+    return 2.0 * sum * h / 3.0;
 }
 
 // Radius holding 95% of a 2D Gaussian with the given axis sigmas (exact, not the
 // circular approximation, so elongated GST ellipses are reported honestly).
+// Secant iteration from the circular and the larger-axis line bounds: a handful
+// of integrations per fix, since this runs for every published fix.
 double horizontal_radius_95(double sigma_a, double sigma_b) {
     const double big = std::max(sigma_a, sigma_b);
     const double small = std::min(sigma_a, sigma_b);
     if (big <= 0.0) return 0.0;
     if (small < 1e-6 * big) return kZ95TwoSided * big;  // degenerate: a line
-    double lo = 0.0;
-    double hi = 3.0 * big;  // 3 sigma of the larger axis holds > 99.7%
-    for (int i = 0; i < 60; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        (probability_inside_circle(mid, big, small) < kTargetProbability ? lo : hi) = mid;
+    const double circular = std::sqrt(-2.0 * std::log(1.0 - kTargetProbability));
+    double r0 = kZ95TwoSided * big;  // the answer lies between these two radii
+    double r1 = circular * big;
+    double f0 = probability_inside_circle(r0, big, small) - kTargetProbability;
+    double f1 = probability_inside_circle(r1, big, small) - kTargetProbability;
+    for (int i = 0; i < 30 && std::abs(f1) > 1e-10 && f1 != f0; ++i) {
+        const double r2 = std::clamp(r1 - f1 * (r1 - r0) / (f1 - f0), 0.5 * r0, 1.5 * r1);
+        r0 = r1;
+        f0 = f1;
+        r1 = r2;
+        f1 = probability_inside_circle(r1, big, small) - kTargetProbability;
     }
-    return 0.5 * (lo + hi);
+    return r1;
 }
 
 }  // namespace

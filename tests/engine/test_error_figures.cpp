@@ -45,3 +45,23 @@ TEST(ErrorFigures, ZeroCovarianceGivesZero) {
     EXPECT_EQ(f.eph_m, 0.0);
     EXPECT_EQ(f.epx_m, 0.0);
 }
+
+TEST(ErrorFigures, VeryElongatedEllipseStaysAccurate) {
+    // 50:1 axes stress the quadrature: compare with the exact probability by Monte Carlo.
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    cov(0, 0) = 0.01;   // sigma 0.1 m
+    cov(1, 1) = 25.0;   // sigma 5 m
+    cov(2, 2) = 1.0;
+    const double r95 = error_figures(cov).eph_m;
+    EXPECT_GT(r95, 1.959964 * 5.0);  // between the line and the circular bounds
+    EXPECT_LT(r95, 2.4477 * 5.0);
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> n01;
+    int inside = 0;
+    constexpr int kDraws = 200000;
+    for (int i = 0; i < kDraws; ++i) {
+        const Eigen::Vector2d x(0.1 * n01(rng), 5.0 * n01(rng));
+        inside += x.norm() <= r95 ? 1 : 0;
+    }
+    EXPECT_NEAR(static_cast<double>(inside) / kDraws, 0.95, 0.003);
+}
