@@ -1,0 +1,283 @@
+// TOML config loader. Strict: an unknown key or a value of the wrong type is
+// an error naming file:line and the dotted key, because a silently ignored
+// typo in a positioning daemon's config shows up much later as a wrong fix.
+#include "daemon/config.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace seampos::daemon {
+namespace {
+
+std::string message(const std::string& file, std::uint32_t line, const std::string& key,
+                    const std::string& why) {
+    std::string m = file.empty() ? std::string("config") : file;
+    if (line > 0) m += ":" + std::to_string(line);
+    if (!key.empty()) m += ": key '" + key + "'";
+    return m + ": " + why;
+}
+
+// Walks one TOML table: each getter consumes a key; finish() rejects the rest.
+class TableReader {
+public:
+    TableReader(const toml::table& t, std::string path, const std::string& file)
+        : table_(t), path_(std::move(path)), file_(file) {}
+
+    [[noreturn]] void fail(const toml::node& n, std::string_view key, const std::string& why) const {
+        throw ConfigError(file_, static_cast<std::uint32_t>(n.source().begin.line), dotted(key), why);
+    }
+    std::string dotted(std::string_view key) const {
+        return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+    }
+
+    const toml::node* take(std::string_view key) {
+        const toml::node* n = table_.get(key);
+        if (n != nullptr) used_.emplace_back(key);
+        return n;
+    }
+
+    void str(std::string_view key, std::string& out) {
+        if (const auto* n = take(key)) {
+            if (!n->is_string()) fail(*n, key, "expected a string");
+            out = n->as_string()->get();
+        }
+    }
+    void boolean(std::string_view key, bool& out) {
+        if (const auto* n = take(key)) {
+            if (!n->is_boolean()) fail(*n, key, "expected true or false");
+            out = n->as_boolean()->get();
+        }
+    }
+    void number(std::string_view key, double& out, double min, double max) {
+        if (const auto* n = take(key)) {
+            if (!n->is_number()) fail(*n, key, "expected a number");
+            const double v = n->value<double>().value_or(0.0);
+            if (!std::isfinite(v) || v < min || v > max) {
+                fail(*n, key, "out of range [" + fmt(min) + ", " + fmt(max) + "]");
+            }
+            out = v;
+        }
+    }
+    template <class Int>
+    void integer(std::string_view key, Int& out, std::int64_t min, std::int64_t max) {
+        if (const auto* n = take(key)) {
+            if (!n->is_integer()) fail(*n, key, "expected an integer");
+            const std::int64_t v = n->as_integer()->get();
+            if (v < min || v > max) {
+                fail(*n, key, "out of range [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+            }
+            out = static_cast<Int>(v);
+        }
+    }
+    const toml::table* subtable(std::string_view key) {
+        const auto* n = take(key);
+        if (n == nullptr) return nullptr;
+        if (!n->is_table()) fail(*n, key, "expected a table");
+        return n->as_table();
+    }
+    void finish() const {
+        for (auto&& [k, v] : table_) {
+            if (std::find(used_.begin(), used_.end(), k.str()) == used_.end()) {
+                fail(v, k.str(), "unknown key");
+            }
+        }
+    }
+    const toml::table& table() const { return table_; }
+
+private:
+    static std::string fmt(double v) {
+        std::ostringstream s;
+        s << v;
+        return s.str();
+    }
+    const toml::table& table_;
+    std::string path_;
+    const std::string& file_;
+    std::vector<std::string> used_;
+};
+
+void read_daemon(TableReader r, DaemonSettings& d) {
+    r.str("socket", d.socket);
+    r.str("socket_group", d.socket_group);
+    if (const auto* n = r.take("socket_mode")) {
+        // TOML has octal integers (0o660); a string "0660" is accepted too.
+        std::int64_t mode = -1;
+        if (n->is_integer()) {
+            mode = n->as_integer()->get();
+        } else if (n->is_string()) {
+            const std::string& s = n->as_string()->get();
+            if (!s.empty() && s.find_first_not_of("01234567") == std::string::npos && s.size() <= 4) {
+                mode = std::stoll(s, nullptr, 8);
+            }
+        }
+        if (mode < 0 || mode > 0777) r.fail(*n, "socket_mode", "expected an octal mode such as 0o660");
+        d.socket_mode = static_cast<std::uint32_t>(mode);
+    }
+    r.str("tcp", d.tcp);
+    r.boolean("tcp_allow_remote", d.tcp_allow_remote);
+    r.str("log_level", d.log_level);
+    if (const auto* n = r.table().get("log_level"); n != nullptr && !is_log_level(d.log_level)) {
+        r.fail(*n, "log_level", "expected one of trace, debug, info, warn, error, critical, off");
+    }
+    r.number("client_stall_timeout_s", d.client_stall_timeout_s, 0.1, 3600.0);
+    r.integer("client_queue_max_bytes", d.client_queue_max_bytes, 4096, std::int64_t{1} << 32);
+    r.integer("client_high_water_bytes", d.client_high_water_bytes, 1024, std::int64_t{1} << 32);
+    r.integer("max_clients", d.max_clients, 1, 4096);
+    r.integer("max_bad_requests", d.max_bad_requests, 1, 1000);
+    r.finish();
+}
+
+void read_engine(TableReader r, engine::EngineConfig& e, const std::string& file) {
+    if (const auto* origin = r.subtable("origin")) {
+        TableReader o(*origin, r.dotted("origin"), file);
+        engine::Geodetic g;
+        for (const char* k : {"lat_deg", "lon_deg", "h_m"}) {
+            if (origin->get(k) == nullptr) r.fail(*origin, "origin", std::string("missing '") + k + "'");
+        }
+        o.number("lat_deg", g.lat_deg, -90.0, 90.0);
+        o.number("lon_deg", g.lon_deg, -180.0, 180.0);
+        o.number("h_m", g.h_m, -12000.0, 100000.0);
+        o.finish();
+        e.origin = g;
+    }
+    if (const auto* gnss = r.subtable("gnss")) {
+        TableReader g(*gnss, r.dotted("gnss"), file);
+        g.number("uere_m", e.gnss.uere_m, 0.01, 1000.0);
+        g.number("uere_dgps_m", e.gnss.uere_dgps_m, 0.01, 1000.0);
+        g.number("default_hdop", e.gnss.default_hdop, 0.1, 100.0);
+        g.number("vdop_over_hdop", e.gnss.vdop_over_hdop, 0.1, 20.0);
+        g.finish();
+    }
+    r.finish();
+}
+
+std::string option_text(const toml::node& n) {
+    if (n.is_string()) return n.as_string()->get();
+    if (n.is_integer()) return std::to_string(n.as_integer()->get());
+    if (n.is_boolean()) return n.as_boolean()->get() ? "true" : "false";
+    std::ostringstream s;
+    s << n.value<double>().value_or(0.0);
+    return s.str();
+}
+
+SourceConfig read_source(const toml::table& t, std::size_t index, const std::string& file) {
+    const std::string path = "source[" + std::to_string(index) + "]";
+    TableReader r(t, path, file);
+    SourceConfig sc;
+    sc.line = static_cast<std::uint32_t>(t.source().begin.line);
+    const toml::node* driver = r.take("driver");
+    if (driver == nullptr || !driver->is_string()) {
+        throw ConfigError(file, sc.line, path + ".driver", "every [[source]] needs driver = \"NAME\"");
+    }
+    sc.spec.driver = driver->as_string()->get();
+    const drivers::DriverEntry* entry = drivers::find_driver(sc.spec.driver);
+    if (entry == nullptr) r.fail(*driver, "driver", "unknown driver '" + sc.spec.driver + "'");
+    r.str("device", sc.spec.device);
+    if (sc.spec.device.empty()) sc.spec.device = "gnss" + std::to_string(index);
+    for (auto&& [k, v] : t) {
+        const std::string key(k.str());
+        if (key == "driver" || key == "device") continue;
+        const auto& keys = entry->option_keys;
+        if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+            r.fail(v, key, "not an option of driver '" + sc.spec.driver + "'");
+        }
+        if (!v.is_value()) r.fail(v, key, "expected a string, number or boolean");
+        sc.spec.options[key] = option_text(v);
+        sc.key_lines[key] = static_cast<std::uint32_t>(v.source().begin.line);
+    }
+    return sc;
+}
+
+void read_sources(const toml::node& n, std::vector<SourceConfig>& out, const std::string& file) {
+    const toml::array* arr = n.as_array();
+    if (arr == nullptr || !arr->is_array_of_tables()) {
+        throw ConfigError(file, static_cast<std::uint32_t>(n.source().begin.line), "source",
+                          "expected [[source]] tables");
+    }
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+        out.push_back(read_source(*arr->get(i)->as_table(), i, file));
+    }
+}
+
+void read_replay(TableReader r, ReplaySettings& s) {
+    r.str("dir", s.dir);
+    r.number("rate", s.rate, 0.001, 1000.0);
+    r.boolean("fast", s.fast);
+    r.boolean("wait_client", s.wait_client);
+    r.str("device", s.device);
+    r.finish();
+}
+
+void read_record(TableReader r, RecordSettings& s) {
+    r.str("dir", s.dir);
+    r.number("flush_interval_s", s.flush_interval_s, 0.05, 3600.0);
+    r.finish();
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string file_, std::uint32_t line_, std::string key_,
+                         const std::string& why)
+    : std::runtime_error(message(file_, line_, key_, why)),
+      file(std::move(file_)),
+      line(line_),
+      key(std::move(key_)) {}
+
+bool is_log_level(std::string_view level) {
+    constexpr std::array<std::string_view, 7> kLevels{"trace", "debug", "info", "warn",
+                                                      "error", "critical", "off"};
+    return std::find(kLevels.begin(), kLevels.end(), level) != kLevels.end();
+}
+
+Config parse_config(std::string_view text, const std::string& file) {
+    toml::table root;
+    try {
+        root = toml::parse(text, file);
+    } catch (const toml::parse_error& e) {
+        throw ConfigError(file, static_cast<std::uint32_t>(e.source().begin.line), "",
+                          std::string(e.description()));
+    }
+    Config c;
+    c.file = file;
+    TableReader top(root, "", file);
+    if (const auto* t = top.subtable("daemon")) read_daemon(TableReader(*t, "daemon", file), c.daemon);
+    if (const auto* t = top.subtable("engine")) read_engine(TableReader(*t, "engine", file), c.engine, file);
+    if (const auto* n = top.take("source")) read_sources(*n, c.sources, file);
+    if (const auto* t = top.subtable("replay")) read_replay(TableReader(*t, "replay", file), c.replay);
+    if (const auto* t = top.subtable("record")) read_record(TableReader(*t, "record", file), c.record);
+    top.finish();
+    return c;
+}
+
+Config load_config(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw ConfigError(file.string(), 0, "", "cannot open the config file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    return parse_config(text.str(), file.string());
+}
+
+void validate(const Config& c) {
+    const std::string file = c.file.string();
+    if (!is_log_level(c.daemon.log_level)) {
+        throw ConfigError(file, 0, "daemon.log_level", "unknown level '" + c.daemon.log_level + "'");
+    }
+    if (c.daemon.socket.empty()) throw ConfigError(file, 0, "daemon.socket", "must not be empty");
+    if (c.daemon.client_high_water_bytes >= c.daemon.client_queue_max_bytes) {
+        throw ConfigError(file, 0, "daemon.client_high_water_bytes",
+                          "must be below daemon.client_queue_max_bytes");
+    }
+    if (!(c.replay.rate > 0.0) || !std::isfinite(c.replay.rate)) {
+        throw ConfigError(file, 0, "replay.rate", "must be a positive number");
+    }
+    if (c.replay.wait_client && c.replay.dir.empty()) {
+        throw ConfigError(file, 0, "replay.wait_client", "needs a replay (--replay DIR)");
+    }
+}
+
+}  // namespace seampos::daemon

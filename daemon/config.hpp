@@ -1,0 +1,81 @@
+// seamposd configuration: the TOML file (docs/configuration.md) overlaid with
+// command-line options. Every error names the file, line and key.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "drivers/registry.hpp"
+#include "engine/engine.hpp"
+
+namespace seampos::daemon {
+
+struct DaemonSettings {
+    std::string socket = "/run/seampos/seampos.sock";
+    std::string socket_group;            // empty: keep the daemon's group
+    std::uint32_t socket_mode = 0660;
+    std::string tcp;                     // "ADDR:PORT"; empty: no TCP listener
+    bool tcp_allow_remote = false;       // a non-loopback ADDR needs this set
+    std::string log_level = "info";
+    double client_stall_timeout_s = 5.0;         // no write progress for this long: drop
+    std::uint64_t client_queue_max_bytes = 4u << 20;  // output queue bound: drop above
+    std::uint64_t client_high_water_bytes = 256u << 10;  // --fast backpressure threshold
+    int max_clients = 64;
+    int max_bad_requests = 3;            // consecutive bad requests before closing
+};
+
+struct ReplaySettings {
+    std::string dir;  // empty: no replay
+    double rate = 1.0;
+    bool fast = false;
+    bool wait_client = false;
+    std::string device;  // recording device; empty: the first in the manifest
+};
+
+struct RecordSettings {
+    std::string dir;  // empty: do not record
+    double flush_interval_s = 1.0;
+};
+
+// One [[source]] table, with where each of its keys was written, so an option
+// the driver rejects when it opens the device is still reported by line.
+struct SourceConfig {
+    drivers::DriverSpec spec;
+    std::uint32_t line = 0;
+    std::map<std::string, std::uint32_t> key_lines;
+};
+
+struct Config {
+    std::filesystem::path file;  // where it was read from (empty: defaults only)
+    DaemonSettings daemon;
+    engine::EngineConfig engine;
+    std::vector<SourceConfig> sources;
+    ReplaySettings replay;
+    RecordSettings record;
+};
+
+struct ConfigError : std::runtime_error {
+    ConfigError(std::string file_, std::uint32_t line_, std::string key_, const std::string& why);
+    std::string file;
+    std::uint32_t line;  // 0 when not known
+    std::string key;     // dotted path, e.g. "engine.gnss.uere_m"
+};
+
+// Parses TOML text; `file` is only used in messages. Throws ConfigError.
+Config parse_config(std::string_view text, const std::string& file);
+// Reads and parses a file. Throws ConfigError (also for a missing file).
+Config load_config(const std::filesystem::path& file);
+
+// Validates the cross-field rules that hold whatever the source of the values
+// (file or command line): levels, modes, rates. Throws ConfigError with line 0.
+void validate(const Config& config);
+
+// "trace" ... "off", as spdlog names them; false for anything else.
+bool is_log_level(std::string_view level);
+
+}  // namespace seampos::daemon

@@ -1,0 +1,349 @@
+// The daemon's wiring and main loop. Everything runs on one thread: sources
+// call back into on_measurement() from inside the loop, and each fix is
+// encoded once and queued to every watching client.
+#include "daemon/daemon.hpp"
+
+#include <spdlog/spdlog.h>
+#include <csignal>
+
+#include "daemon/notify.hpp"
+
+namespace seampos::daemon {
+namespace {
+
+using namespace std::chrono_literals;
+namespace replay = drivers::replay;
+
+constexpr hal::Duration kHousekeepingPeriod = 200ms;
+constexpr hal::Duration kDrainTimeout = 2s;
+
+ClientLimits limits_from(const DaemonSettings& d) {
+    ClientLimits l;
+    l.stall_timeout = hal::Duration{static_cast<std::int64_t>(d.client_stall_timeout_s * 1e9)};
+    l.queue_max_bytes = d.client_queue_max_bytes;
+    l.high_water_bytes = d.client_high_water_bytes;
+    l.max_clients = static_cast<std::size_t>(d.max_clients);
+    l.max_bad_requests = d.max_bad_requests;
+    return l;
+}
+
+const char* kind_name(hal::SourceEvent::Kind k) {
+    switch (k) {
+        case hal::SourceEvent::Kind::Opened: return "opened";
+        case hal::SourceEvent::Kind::Lost: return "lost";
+        case hal::SourceEvent::Kind::Recovered: return "recovered";
+        case hal::SourceEvent::Kind::Finished: return "finished";
+    }
+    return "unknown";
+}
+
+bool same_gnss_model(const engine::GnssErrorModel& a, const engine::GnssErrorModel& b) {
+    return a.uere_m == b.uere_m && a.uere_dgps_m == b.uere_dgps_m &&
+           a.default_hdop == b.default_hdop && a.vdop_over_hdop == b.vdop_over_hdop;
+}
+
+}  // namespace
+
+Daemon::Daemon(Config config, ConfigReloader reload)
+    : config_(std::move(config)),
+      reload_(std::move(reload)),
+      signals_({SIGTERM, SIGINT, SIGHUP}),
+      engine_(std::make_unique<engine::Engine>(config_.engine)),
+      server_(loop_, *this, limits_from(config_.daemon)) {
+    // A client closing mid-write must be an EPIPE for that client, not a kill.
+    std::signal(SIGPIPE, SIG_IGN);
+}
+
+Daemon::~Daemon() = default;
+
+int Daemon::run() {
+    started_ = monotonic_now();
+    open_recorder();
+    open_sources();
+    open_listeners();
+    start_timers();
+    loop_.watch(signals_.fd(), EPOLLIN, [this](std::uint32_t) { on_signal(); });
+    notify::ready(status_line());
+    spdlog::info("seamposd ready: {}", status_line());
+    if (replay_ != nullptr && !config_.replay.wait_client) {
+        replay_->start(monotonic_now());
+        replay_started_ = true;
+    }
+    while (!should_exit(monotonic_now())) {
+        arm_wake_timer();
+        loop_.run_once(static_cast<int>(kHousekeepingPeriod.count() / 1'000'000));
+        update_backpressure();
+    }
+    shutdown();
+    return 0;
+}
+
+void Daemon::open_recorder() {
+    if (config_.record.dir.empty()) return;
+    recorder_ = std::make_unique<replay::RecordingWriter>(config_.record.dir);
+    spdlog::info("recording raw input to {}", config_.record.dir);
+}
+
+void Daemon::open_sources() {
+    for (const SourceConfig& sc : config_.sources) {
+        try {
+            add_source(drivers::make_source(sc.spec, *this, recorder_.get()));
+        } catch (const drivers::DriverOptionError& e) {
+            const auto it = sc.key_lines.find(e.key);
+            throw ConfigError(config_.file.string(), it != sc.key_lines.end() ? it->second : sc.line,
+                              "source." + e.key, e.what());
+        }
+        if (recorder_) recorder_->add_device(sc.spec.device);
+        add_device(sc.spec.device, sc.spec.driver);
+    }
+    if (!config_.replay.dir.empty()) {
+        replay::ReplayOptions o;
+        o.rate = config_.replay.rate;
+        o.fast = config_.replay.fast;
+        o.device = config_.replay.device;
+        auto src = std::make_unique<replay::ReplaySource>(config_.replay.dir, o, *this);
+        replay_ = src.get();
+        add_device(src->device(), "replay");
+        spdlog::info("replaying {} (device {}, {})", config_.replay.dir, src->device(),
+                     o.fast ? std::string("as fast as clients read")
+                            : "rate " + std::to_string(o.rate));
+        add_source(std::move(src));
+    }
+}
+
+void Daemon::open_listeners() {
+    const DaemonSettings& d = config_.daemon;
+    server_.add_listener(listen_unix(d.socket, d.socket_mode, d.socket_group));
+    if (!d.tcp.empty()) server_.add_listener(listen_tcp(d.tcp, d.tcp_allow_remote));
+}
+
+void Daemon::start_timers() {
+    loop_.watch(wake_timer_.fd(), EPOLLIN, [this](std::uint32_t) { on_wake_timer(); });
+    housekeeping_timer_.arm_every(kHousekeepingPeriod);
+    loop_.watch(housekeeping_timer_.fd(), EPOLLIN, [this](std::uint32_t) { on_housekeeping(); });
+    if (const auto wd = notify::watchdog_interval()) {
+        watchdog_timer_.arm_every(*wd);
+        loop_.watch(watchdog_timer_.fd(), EPOLLIN, [this](std::uint32_t) {
+            watchdog_timer_.consume();
+            notify::watchdog();
+        });
+        spdlog::info("systemd watchdog: pinging every {} ms",
+                     std::chrono::duration_cast<std::chrono::milliseconds>(*wd).count());
+    }
+}
+
+void Daemon::add_source(std::unique_ptr<hal::Source> source) {
+    spdlog::info("source {} opened", source->name());
+    sources_.push_back(SourceSlot{std::move(source), -1});
+    sync_fd(sources_.back());
+}
+
+// A source may close, reopen or change its fd inside any call; follow it.
+void Daemon::sync_fd(SourceSlot& slot) {
+    const int fd = slot.source->fd();
+    if (fd == slot.watched_fd) return;
+    if (slot.watched_fd >= 0) loop_.unwatch(slot.watched_fd);
+    slot.watched_fd = fd;
+    if (fd < 0) return;
+    hal::Source* src = slot.source.get();
+    loop_.watch(fd, EPOLLIN, [this, src](std::uint32_t) {
+        src->on_readable(monotonic_now());
+        for (auto& s : sources_) {
+            if (s.source.get() == src) sync_fd(s);
+        }
+    });
+}
+
+void Daemon::on_wake_timer() {
+    wake_timer_.consume();
+    const hal::MonoTime now = monotonic_now();
+    for (auto& slot : sources_) {
+        const auto at = slot.source->wake_at();
+        if (at && *at <= now) {
+            slot.source->on_wake(now);
+            sync_fd(slot);
+        }
+    }
+}
+
+void Daemon::arm_wake_timer() {
+    std::optional<hal::MonoTime> earliest;
+    for (const auto& slot : sources_) {
+        if (slot.source.get() == replay_ && (!replay_started_ || paused_)) continue;
+        const auto at = slot.source->wake_at();
+        if (at && (!earliest || *at < *earliest)) earliest = at;
+    }
+    if (earliest) {
+        wake_timer_.arm_at(*earliest);
+    } else {
+        wake_timer_.disarm();
+    }
+}
+
+void Daemon::update_backpressure() {
+    if (replay_ == nullptr || !config_.replay.fast) return;
+    const bool pause = server_.any_above_high_water();
+    if (pause != paused_) {
+        paused_ = pause;
+        replay_->set_paused(pause);
+        ++counters_[pause ? "replay_pauses" : "replay_resumes"];
+    }
+}
+
+void Daemon::on_housekeeping() {
+    housekeeping_timer_.consume();
+    const hal::MonoTime now = monotonic_now();
+    server_.check_stalls(now);
+    const auto flush_every = hal::Duration{static_cast<std::int64_t>(config_.record.flush_interval_s * 1e9)};
+    if (recorder_ && now - last_flush_ >= flush_every) {
+        recorder_->flush();
+        last_flush_ = now;
+    }
+}
+
+void Daemon::on_signal() {
+    while (const auto sig = signals_.next()) {
+        if (*sig == SIGHUP) {
+            reload();
+        } else {
+            spdlog::info("signal {}: shutting down", *sig);
+            stop_ = true;
+        }
+    }
+}
+
+void Daemon::reload() {
+    Config next;
+    try {
+        next = reload_();
+    } catch (const std::exception& e) {
+        spdlog::error("SIGHUP: config not reloaded: {}", e.what());
+        return;
+    }
+    spdlog::set_level(spdlog::level::from_str(next.daemon.log_level));
+    server_.set_limits(limits_from(next.daemon));
+    const bool same_origin = (next.engine.origin.has_value() == config_.engine.origin.has_value()) &&
+                             (!next.engine.origin || (next.engine.origin->lat_deg == config_.engine.origin->lat_deg &&
+                                                      next.engine.origin->lon_deg == config_.engine.origin->lon_deg &&
+                                                      next.engine.origin->h_m == config_.engine.origin->h_m));
+    if (!same_origin || !same_gnss_model(next.engine.gnss, config_.engine.gnss)) {
+        engine::EngineConfig ec = next.engine;
+        // Keep the local frame a running engine anchored itself, so ENU does not jump.
+        if (!ec.origin && engine_->frame()) ec.origin = engine_->frame()->origin();
+        engine_ = std::make_unique<engine::Engine>(ec);
+        spdlog::info("SIGHUP: engine rebuilt (uere_m {})", ec.gnss.uere_m);
+    }
+    if (next.daemon.socket != config_.daemon.socket || next.daemon.tcp != config_.daemon.tcp ||
+        next.sources.size() != config_.sources.size() || next.replay.dir != config_.replay.dir ||
+        next.record.dir != config_.record.dir) {
+        spdlog::warn("SIGHUP: socket, tcp, source, replay and record changes need a restart");
+    }
+    next.daemon.socket = config_.daemon.socket;
+    next.daemon.tcp = config_.daemon.tcp;
+    next.sources = config_.sources;
+    next.replay = config_.replay;
+    next.record.dir = config_.record.dir;
+    config_ = std::move(next);
+    ++counters_["reloads"];
+    spdlog::info("SIGHUP: configuration reloaded (log level {})", config_.daemon.log_level);
+}
+
+bool Daemon::should_exit(hal::MonoTime now) {
+    if (stop_) return true;
+    if (replay_ == nullptr || !config_.replay.wait_client || !replay_->finished()) return false;
+    // gpsfake-like end: once every client has been sent everything, half-close
+    // them and give them a moment to read to the end and hang up.
+    if (!drain_deadline_) {
+        if (!server_.all_flushed()) return false;
+        spdlog::info("replay finished and every client served; exiting");
+        server_.begin_drain();
+        drain_deadline_ = now + kDrainTimeout;
+    }
+    return server_.client_count() == 0 || now >= *drain_deadline_;
+}
+
+void Daemon::shutdown() {
+    notify::stopping();
+    if (recorder_) recorder_->flush();
+    const auto c = server_.counters();
+    spdlog::info("exit: {} fixes published; clients accepted {}, dropped_stalled {}, "
+                 "dropped_garbage {}, bad_requests {}",
+                 counters_["fixes_published"], c.accepted, c.dropped_stalled, c.dropped_garbage,
+                 c.bad_requests);
+    server_.close_all();
+    for (auto& slot : sources_) {
+        if (slot.watched_fd >= 0) loop_.unwatch(slot.watched_fd);
+    }
+    sources_.clear();
+    replay_ = nullptr;
+}
+
+void Daemon::on_measurement(const hal::Measurement& m) {
+    if (const auto* ev = std::get_if<hal::SourceEvent>(&m)) {
+        ++counters_[std::string("source_events_") + kind_name(ev->kind)];
+        spdlog::info("source {}: {}{}{}", ev->source, kind_name(ev->kind),
+                     ev->detail.empty() ? "" : ": ", ev->detail);
+    }
+    if (const auto* g = std::get_if<hal::GnssFix>(&m); g != nullptr && !devices_.count(g->device)) {
+        add_device(g->device, "nmea");
+    }
+    const std::optional<engine::Fix> fix = engine_->on_measurement(m);
+    if (!fix) return;
+    ++counters_["fixes_published"];
+    server_.broadcast_tpv(fix->device, protocol::encode_tpv(*fix));
+    latest_.insert_or_assign(fix->device, *fix);
+}
+
+void Daemon::add_device(const std::string& id, const std::string& driver) {
+    devices_.emplace(id, protocol::DeviceInfo{id, driver, realtime_now()});
+}
+
+std::vector<protocol::DeviceInfo> Daemon::devices() {
+    std::vector<protocol::DeviceInfo> out;
+    for (const auto& [id, d] : devices_) out.push_back(d);
+    return out;
+}
+
+std::string Daemon::poll_response() {
+    std::vector<engine::Fix> latest;
+    for (const auto& [id, f] : latest_) latest.push_back(f);
+    return protocol::encode_poll(realtime_now(), latest, devices_.size());
+}
+
+std::string Daemon::status_response() {
+    protocol::StatusSnapshot s;
+    s.uptime_s = std::chrono::duration<double>(monotonic_now() - started_).count();
+    for (const auto& slot : sources_) {
+        s.sources.push_back({slot.source->name(), slot.source->fd() >= 0, slot.source->finished(),
+                             slot.source->counters()});
+    }
+    if (recorder_) {
+        const auto& w = recorder_->counters();
+        s.sources.push_back({"recorder:" + recorder_->dir().string(), true, false,
+                             {{"records", w.records}, {"bytes", w.bytes},
+                              {"dropped", w.dropped}, {"write_errors", w.write_errors}}});
+    }
+    const auto& e = engine_->counters();
+    s.engine = {{"measurements", e.measurements}, {"fixes", e.fixes},
+                {"gnss_without_position", e.gnss_without_position}};
+    for (const auto& [k, v] : counters_) s.engine.emplace_back(k, v);
+    s.clients = server_.counters();
+    s.listeners = server_.listener_descriptions();
+    return protocol::encode_status(s);
+}
+
+void Daemon::on_watch_enabled() {
+    if (replay_ != nullptr && !replay_started_) {
+        spdlog::info("first watching client: starting the replay");
+        replay_->start(monotonic_now());
+        replay_started_ = true;
+    }
+}
+
+std::string Daemon::status_line() const {
+    std::string s = std::to_string(sources_.size()) + " source(s)";
+    for (const auto& l : server_.listener_descriptions()) s += ", " + l;
+    return s;
+}
+
+}  // namespace seampos::daemon

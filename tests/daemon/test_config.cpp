@@ -1,0 +1,167 @@
+// Config loading: every key of the shipped default, and errors that name file, line and key.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "daemon/cli.hpp"
+#include "daemon/config.hpp"
+
+using seampos::daemon::Config;
+using seampos::daemon::ConfigError;
+using seampos::daemon::parse_config;
+
+namespace {
+
+ConfigError expect_error(const std::string& text) {
+    try {
+        (void)parse_config(text, "test.toml");
+    } catch (const ConfigError& e) {
+        return e;
+    }
+    ADD_FAILURE() << "no ConfigError for:\n" << text;
+    return ConfigError("", 0, "", "");
+}
+
+}  // namespace
+
+TEST(Config, ShippedDefaultFileParsesAndMatchesBuiltInDefaults) {
+    const auto path = std::filesystem::path(SEAMPOS_SOURCE_DIR) / "config" / "seampos.toml";
+    const Config c = seampos::daemon::load_config(path);
+    const Config d;
+    EXPECT_EQ(c.daemon.socket, d.daemon.socket);
+    EXPECT_EQ(c.daemon.socket_mode, 0660u);
+    EXPECT_EQ(c.daemon.log_level, d.daemon.log_level);
+    EXPECT_EQ(c.daemon.tcp, "");
+    EXPECT_DOUBLE_EQ(c.engine.gnss.uere_m, d.engine.gnss.uere_m);
+    EXPECT_DOUBLE_EQ(c.engine.gnss.vdop_over_hdop, d.engine.gnss.vdop_over_hdop);
+    EXPECT_DOUBLE_EQ(c.daemon.client_stall_timeout_s, d.daemon.client_stall_timeout_s);
+    EXPECT_NO_THROW(seampos::daemon::validate(c));
+}
+
+TEST(Config, ReadsEverySection) {
+    const Config c = parse_config(R"(
+[daemon]
+socket = "/tmp/x.sock"
+socket_group = "dialout"
+socket_mode = 0o640
+tcp = "127.0.0.1:2947"
+log_level = "debug"
+client_stall_timeout_s = 2.5
+[engine]
+origin = { lat_deg = 52.0, lon_deg = -0.9, h_m = 100 }
+[engine.gnss]
+uere_m = 3.0
+uere_dgps_m = 1
+[[source]]
+driver = "nmea-tty"
+device = "gps0"
+path = "/dev/ttyACM0"
+baud = 9600
+[replay]
+dir = "/rec"
+fast = true
+[record]
+dir = "/out"
+flush_interval_s = 0.5
+)", "t.toml");
+    EXPECT_EQ(c.daemon.socket, "/tmp/x.sock");
+    EXPECT_EQ(c.daemon.socket_group, "dialout");
+    EXPECT_EQ(c.daemon.socket_mode, 0640u);
+    EXPECT_EQ(c.daemon.log_level, "debug");
+    EXPECT_DOUBLE_EQ(c.daemon.client_stall_timeout_s, 2.5);
+    ASSERT_TRUE(c.engine.origin.has_value());
+    EXPECT_DOUBLE_EQ(c.engine.origin->lat_deg, 52.0);
+    EXPECT_DOUBLE_EQ(c.engine.origin->h_m, 100.0);
+    EXPECT_DOUBLE_EQ(c.engine.gnss.uere_m, 3.0);
+    EXPECT_DOUBLE_EQ(c.engine.gnss.uere_dgps_m, 1.0);
+    ASSERT_EQ(c.sources.size(), 1u);
+    EXPECT_EQ(c.sources[0].spec.device, "gps0");
+    EXPECT_EQ(c.sources[0].spec.options.at("path"), "/dev/ttyACM0");
+    EXPECT_EQ(c.sources[0].spec.options.at("baud"), "9600");
+    EXPECT_EQ(c.sources[0].key_lines.at("baud"), 18u);
+    EXPECT_TRUE(c.replay.fast);
+    EXPECT_EQ(c.record.dir, "/out");
+}
+
+TEST(ConfigErrors, UnknownKeyNamesFileLineAndKey) {
+    const auto e = expect_error("[daemon]\nsocket = \"/x\"\n\nlog_levle = \"info\"\n");
+    EXPECT_EQ(e.file, "test.toml");
+    EXPECT_EQ(e.line, 4u);
+    EXPECT_EQ(e.key, "daemon.log_levle");
+    EXPECT_NE(std::string(e.what()).find("test.toml:4"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos);
+}
+
+TEST(ConfigErrors, WrongTypesAndRanges) {
+    auto e = expect_error("[engine.gnss]\nuere_m = \"four\"\n");
+    EXPECT_EQ(e.key, "engine.gnss.uere_m");
+    EXPECT_EQ(e.line, 2u);
+    e = expect_error("[engine.gnss]\n\nuere_m = -1.0\n");
+    EXPECT_EQ(e.line, 3u);
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos);
+    e = expect_error("[daemon]\nlog_level = \"loud\"\n");
+    EXPECT_EQ(e.key, "daemon.log_level");
+    e = expect_error("[daemon]\nsocket_mode = 0o1777\n");
+    EXPECT_EQ(e.key, "daemon.socket_mode");
+    e = expect_error("[engine]\norigin = { lat_deg = 95.0, lon_deg = 0.0, h_m = 0.0 }\n");
+    EXPECT_EQ(e.key, "engine.origin.lat_deg");
+    e = expect_error("[engine]\norigin = { lat_deg = 5.0 }\n");
+    EXPECT_EQ(e.key, "engine.origin");
+    e = expect_error("daemon = 3\n");
+    EXPECT_EQ(e.key, "daemon");
+    e = expect_error("[mystery]\n");
+    EXPECT_EQ(e.key, "mystery");
+}
+
+TEST(ConfigErrors, SourceOptionsAreValidatedAgainstTheDriver) {
+    auto e = expect_error("[[source]]\ndriver = \"nmea-tty\"\npath = \"/dev/x\"\nparity = \"odd\"\n");
+    EXPECT_EQ(e.key, "source[0].parity");
+    EXPECT_EQ(e.line, 4u);
+    e = expect_error("[[source]]\ndriver = \"nmea-tty\"\n[[source]]\ndriver = \"warp-drive\"\n");
+    EXPECT_EQ(e.key, "source[1].driver");
+    EXPECT_EQ(e.line, 4u);
+    e = expect_error("[[source]]\npath = \"/dev/x\"\n");
+    EXPECT_EQ(e.key, "source[0].driver");
+}
+
+TEST(ConfigErrors, TomlSyntaxErrorHasLine) {
+    const auto e = expect_error("[daemon]\nsocket = \"/x\"\nlog_level = \n");
+    EXPECT_EQ(e.line, 3u);
+    EXPECT_EQ(e.file, "test.toml");
+}
+
+TEST(ConfigErrors, MissingFile) {
+    EXPECT_THROW(seampos::daemon::load_config("/nonexistent/seampos.toml"), ConfigError);
+}
+
+TEST(Cli, CommandLineOverridesTheFile) {
+    const auto dir = std::filesystem::temp_directory_path() / ("seampos-cli-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const auto file = dir / "c.toml";
+    std::ofstream(file) << "[daemon]\nsocket = \"/from/file.sock\"\nlog_level = \"warn\"\n"
+                           "[[source]]\ndriver = \"nmea-tty\"\npath = \"/dev/ttyS9\"\n";
+    const char* argv[] = {"seamposd", "--config", file.c_str(), "--socket", "/cli.sock",
+                          "--nmea-tty", "/dev/ttyUSB0:115200", "--log-level", "debug"};
+    const auto parsed = seampos::daemon::parse_cli(9, argv);
+    ASSERT_TRUE(std::holds_alternative<seampos::daemon::CliOptions>(parsed));
+    const Config c = seampos::daemon::build_config(std::get<seampos::daemon::CliOptions>(parsed));
+    EXPECT_EQ(c.daemon.socket, "/cli.sock");
+    EXPECT_EQ(c.daemon.log_level, "debug");
+    ASSERT_EQ(c.sources.size(), 2u);
+    EXPECT_EQ(c.sources[1].spec.options.at("path"), "/dev/ttyUSB0");
+    EXPECT_EQ(c.sources[1].spec.options.at("baud"), "115200");
+    EXPECT_NE(c.sources[0].spec.device, c.sources[1].spec.device);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(Cli, UsageErrorsExitNonZero) {
+    const char* rate_and_fast[] = {"seamposd", "--replay", "/r", "--rate", "2", "--fast"};
+    const auto a = seampos::daemon::parse_cli(6, rate_and_fast);
+    ASSERT_TRUE(std::holds_alternative<int>(a));
+    EXPECT_NE(std::get<int>(a), 0);
+    const char* wait_without_replay[] = {"seamposd", "--wait-client"};
+    const auto b = seampos::daemon::parse_cli(2, wait_without_replay);
+    ASSERT_TRUE(std::holds_alternative<int>(b));
+    EXPECT_NE(std::get<int>(b), 0);
+}
