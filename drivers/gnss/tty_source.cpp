@@ -1,1 +1,174 @@
-// placeholder: written by its owner
+#include "drivers/gnss/tty_source.hpp"
+
+#include <fcntl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+namespace seampos::drivers::gnss {
+
+namespace {
+
+struct BaudRow {
+    int baud;
+    speed_t speed;
+};
+constexpr std::array<BaudRow, 9> kBauds{{{4800, B4800}, {9600, B9600}, {19200, B19200},
+                                         {38400, B38400}, {57600, B57600}, {115200, B115200},
+                                         {230400, B230400}, {460800, B460800}, {921600, B921600}}};
+constexpr std::array<int, 9> kBaudValues{4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
+
+std::optional<speed_t> speed_for(int baud) {
+    for (const auto& row : kBauds) {
+        if (row.baud == baud) return row.speed;
+    }
+    return std::nullopt;
+}
+
+// Raw 8N1, no flow control, no echo, no line editing: the bytes exactly as sent.
+// A non-tty (named pipe, socket) is read as it is, so ENOTTY is not an error.
+std::string configure(int fd, speed_t speed) {
+    termios tio{};
+    if (::tcgetattr(fd, &tio) != 0) {
+        return errno == ENOTTY ? std::string() : std::string("tcgetattr: ") + std::strerror(errno);
+    }
+    ::cfmakeraw(&tio);
+    tio.c_cflag |= CLOCAL | CREAD;
+    tio.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB);
+    tio.c_cc[VMIN] = 1;
+    tio.c_cc[VTIME] = 0;
+    if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0) {
+        return std::string("cfsetspeed: ") + std::strerror(errno);
+    }
+    if (::tcsetattr(fd, TCSANOW, &tio) != 0) return std::string("tcsetattr: ") + std::strerror(errno);
+    return {};
+}
+
+}  // namespace
+
+std::span<const int> supported_bauds() { return kBaudValues; }
+bool is_supported_baud(int baud) { return speed_for(baud).has_value(); }
+
+TtySource::TtySource(TtyOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
+    : options_(std::move(options)),
+      sink_(sink),
+      tap_(tap),
+      decoder_(options_.device, sink, options_.nmea),
+      backoff_(options_.backoff_min) {
+    if (options_.path.empty()) throw std::invalid_argument("nmea-tty: the device path is empty");
+    if (!is_supported_baud(options_.baud)) {
+        throw std::invalid_argument("nmea-tty: unsupported baud rate " + std::to_string(options_.baud) +
+                                    " (use 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800 or 921600)");
+    }
+    if (options_.backoff_min <= hal::Duration::zero()) options_.backoff_min = 250ms;
+    if (options_.backoff_max < options_.backoff_min) options_.backoff_max = options_.backoff_min;
+    backoff_ = options_.backoff_min;
+}
+
+TtySource::~TtySource() { close_fd(); }
+
+std::string TtySource::name() const { return "nmea-tty:" + options_.device; }
+
+void TtySource::close_fd() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+}
+
+void TtySource::try_open(hal::MonoTime now) {
+    std::string why;
+    const int fd = ::open(options_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        why = options_.path + ": " + std::strerror(errno);
+    } else if (std::string err = configure(fd, *speed_for(options_.baud)); !err.empty()) {
+        why = options_.path + ": " + err;
+        ::close(fd);
+    }
+    if (!why.empty()) {
+        ++open_failures_;
+        if (!lost_reported_) {
+            // Reported once per outage, not per retry.
+            lost_reported_ = true;
+            sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
+        }
+        retry_at_ = now + backoff_;
+        backoff_ = std::min(backoff_ * 2, options_.backoff_max);
+        return;
+    }
+    fd_ = fd;
+    ++opens_;
+    retry_at_.reset();
+    backoff_ = options_.backoff_min;
+    const auto kind = ever_opened_ || lost_reported_ ? hal::SourceEvent::Kind::Recovered
+                                                     : hal::SourceEvent::Kind::Opened;
+    ever_opened_ = true;
+    lost_reported_ = false;
+    sink_.on_measurement(hal::SourceEvent{name(), now, kind, options_.path});
+}
+
+void TtySource::lose(hal::MonoTime now, const std::string& why) {
+    close_fd();
+    ++losses_;
+    decoder_.reset_framing();
+    decoder_.flush(now);
+    last_rx_.reset();
+    lost_reported_ = true;
+    sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost,
+                                          options_.path + ": " + why});
+    backoff_ = options_.backoff_min;
+    retry_at_ = now + backoff_;
+    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
+}
+
+void TtySource::on_readable(hal::MonoTime now) {
+    if (fd_ < 0) return;
+    std::array<char, 4096> buf{};
+    // Bounded so one chatty device cannot starve the loop; level-triggered polling resumes it.
+    for (int i = 0; i < 16; ++i) {
+        const ssize_t n = ::read(fd_, buf.data(), buf.size());
+        if (n > 0) {
+            bytes_ += static_cast<std::uint64_t>(n);
+            last_rx_ = now;
+            decoder_.push_bytes(std::span<const char>(buf.data(), static_cast<std::size_t>(n)), now, tap_);
+            continue;
+        }
+        if (n == 0) return lose(now, "end of file (hang-up)");
+        if (errno == EINTR) continue;
+        if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+        return lose(now, std::strerror(errno));
+    }
+}
+
+std::optional<hal::MonoTime> TtySource::wake_at() const {
+    if (fd_ < 0) return retry_at_;
+    if (last_rx_) return *last_rx_ + kTtySilenceFlush;
+    return std::nullopt;
+}
+
+void TtySource::on_wake(hal::MonoTime now) {
+    if (fd_ < 0) {
+        if (retry_at_ && now >= *retry_at_) try_open(now);
+        return;
+    }
+    if (last_rx_ && now - *last_rx_ >= kTtySilenceFlush) {
+        ++silence_flushes_;
+        decoder_.flush(now);
+        last_rx_.reset();
+    }
+}
+
+hal::Counters TtySource::counters() const {
+    hal::Counters out{{"opens", opens_},
+                      {"open_failures", open_failures_},
+                      {"losses", losses_},
+                      {"bytes", bytes_},
+                      {"silence_flushes", silence_flushes_}};
+    for (auto& c : decoder_.counter_list()) out.push_back(std::move(c));
+    return out;
+}
+
+}  // namespace seampos::drivers::gnss

@@ -1,1 +1,143 @@
-// placeholder: written by its owner
+#include "drivers/replay/replay_source.hpp"
+
+#include <cmath>
+
+namespace seampos::drivers::replay {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const DeviceEntry& pick_device(const Manifest& m, const std::string& wanted, const fs::path& dir) {
+    if (m.devices.empty()) {
+        throw RecordingError((dir / kManifestFile).string() + ": the recording lists no devices");
+    }
+    if (wanted.empty()) return m.devices.front();
+    if (const DeviceEntry* d = m.find_device(wanted)) return *d;
+    std::string names;
+    for (const auto& d : m.devices) names += (names.empty() ? "" : ", ") + d.id;
+    throw RecordingError((dir / kManifestFile).string() + ": no device \"" + wanted +
+                         "\" (the recording has: " + names + ")");
+}
+
+void merge_report(ReadReport& into, const ReadReport& from) {
+    into.records += from.records;
+    into.bad += from.bad;
+    for (const auto& b : from.bad_lines) {
+        if (into.bad_lines.size() < ReadReport::kMaxKeptBadLines) into.bad_lines.push_back(b);
+    }
+}
+
+}  // namespace
+
+ReplaySource::ReplaySource(fs::path dir, ReplayOptions options, hal::MeasurementSink& sink)
+    : dir_(std::move(dir)), options_(std::move(options)), sink_(sink) {
+    if (!options_.fast && !(std::isfinite(options_.rate) && options_.rate > 0.0)) {
+        throw RecordingError("replay " + dir_.string() + ": rate must be a positive number");
+    }
+    if (options_.max_records_per_wake == 0) options_.max_records_per_wake = 1;
+    manifest_ = read_manifest(dir_);
+    const DeviceEntry& entry = pick_device(manifest_, options_.device, dir_);
+    device_ = entry.id;
+    if (entry.has_stream(kNmeaFile)) {
+        nmea_ = read_nmea_file(dir_ / device_ / kNmeaFile);
+        merge_report(report_, nmea_.report);
+    }
+    if (entry.has_stream(kPpsFile)) {
+        ReadReport pps_report;
+        pps_ = read_pps_csv(dir_ / device_ / kPpsFile, device_, pps_report);
+        merge_report(report_, pps_report);
+    }
+    gnss::NmeaStreamOptions nmea_options;
+    nmea_options.epoch.initial_date = entry.nmea_initial_date;
+    decoder_.emplace(device_, sink_, nmea_options);
+    build_timeline();
+}
+
+// Merges the two files by recorded time; each file keeps its own order.
+void ReplaySource::build_timeline() {
+    timeline_.reserve(nmea_.records.size() + pps_.size());
+    std::size_t i = 0;
+    std::size_t j = 0;
+    while (i < nmea_.records.size() || j < pps_.size()) {
+        const bool take_pps = j < pps_.size() &&
+                              (i == nmea_.records.size() || pps_[j].t_assert < nmea_.records[i].t_rx);
+        if (take_pps) {
+            timeline_.push_back({pps_[j].t_assert, true, j});
+            ++j;
+        } else {
+            timeline_.push_back({nmea_.records[i].t_rx, false, i});
+            ++i;
+        }
+    }
+}
+
+std::string ReplaySource::name() const { return "replay:" + device_; }
+
+void ReplaySource::start(hal::MonoTime now) {
+    if (start_real_) return;
+    start_real_ = now;
+    const hal::MonoTime t = timeline_.empty() ? now : timeline_.front().t;
+    sink_.on_measurement(hal::SourceEvent{name(), t, hal::SourceEvent::Kind::Opened, dir_.string()});
+}
+
+void ReplaySource::set_paused(bool paused) { paused_ = paused; }
+
+hal::MonoTime ReplaySource::due_time(hal::MonoTime recorded) const {
+    const auto since_t0 = (recorded - timeline_.front().t).count();
+    const auto scaled = static_cast<std::int64_t>(std::llround(static_cast<double>(since_t0) / options_.rate));
+    return *start_real_ + hal::Duration{scaled};
+}
+
+std::optional<hal::MonoTime> ReplaySource::wake_at() const {
+    if (!start_real_ || finished_ || paused_) return std::nullopt;
+    // A deadline already past means "wake me now" to the loop.
+    if (options_.fast || next_ >= timeline_.size()) return last_wake_.value_or(*start_real_);
+    return due_time(timeline_[next_].t);
+}
+
+void ReplaySource::on_wake(hal::MonoTime now) {
+    if (!start_real_ || finished_ || paused_) return;
+    last_wake_ = now;
+    for (std::size_t n = 0; n < options_.max_records_per_wake && next_ < timeline_.size(); ++n) {
+        const Item& item = timeline_[next_];
+        if (!options_.fast && due_time(item.t) > now) break;
+        ++next_;
+        emit(item);
+    }
+    if (next_ >= timeline_.size()) finish();
+}
+
+void ReplaySource::emit(const Item& item) {
+    if (item.is_pps) {
+        ++pps_edges_;
+        sink_.on_measurement(pps_[item.index]);
+        return;
+    }
+    const NmeaRecord& rec = nmea_.records[item.index];
+    // The live tty driver emits an open epoch after this much silence; so does its replay.
+    if (last_nmea_t_ && rec.t_rx - *last_nmea_t_ > kNmeaSilenceFlush) {
+        decoder_->flush(*last_nmea_t_ + kNmeaSilenceFlush);
+    }
+    decoder_->push_line(rec.line, rec.t_rx);
+    last_nmea_t_ = rec.t_rx;
+}
+
+void ReplaySource::finish() {
+    const hal::MonoTime t = timeline_.empty() ? *start_real_ : timeline_.back().t;
+    decoder_->flush(last_nmea_t_.value_or(t));
+    finished_ = true;
+    sink_.on_measurement(hal::SourceEvent{name(), t, hal::SourceEvent::Kind::Finished,
+                                          std::to_string(next_) + " records replayed"});
+}
+
+hal::Counters ReplaySource::counters() const {
+    hal::Counters out{{"records", static_cast<std::uint64_t>(next_)},
+                      {"records_total", static_cast<std::uint64_t>(timeline_.size())},
+                      {"bad_records", report_.bad},
+                      {"pps_edges", pps_edges_}};
+    for (auto& c : decoder_->counter_list()) out.push_back(std::move(c));
+    return out;
+}
+
+}  // namespace seampos::drivers::replay

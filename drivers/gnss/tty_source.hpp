@@ -1,0 +1,73 @@
+// A GNSS receiver on a serial tty (or USB CDC/ACM, or a pty): opened non-blocking in
+// raw mode, read into NmeaStreamDecoder. A vanished device (EOF, EIO, hang-up) is
+// closed, reported Lost, and reopened with exponential backoff; Recovered follows.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "drivers/gnss/nmea_stream.hpp"
+#include "hal/source.hpp"
+
+namespace seampos::drivers::gnss {
+
+using namespace std::chrono_literals;
+
+struct TtyOptions {
+    std::string path;
+    int baud = 9600;
+    std::string device = "gnss0";
+    hal::Duration backoff_min = 250ms;
+    hal::Duration backoff_max = 8s;
+    NmeaStreamOptions nmea;
+};
+
+// An epoch still being assembled is emitted after this much silence on the line.
+inline constexpr hal::Duration kTtySilenceFlush = 1500ms;
+
+// The baud rates a tty can be set to here (4800..921600).
+std::span<const int> supported_bauds();
+bool is_supported_baud(int baud);
+
+class TtySource final : public hal::Source {
+public:
+    // Does no I/O: the first on_wake() (wake_at() is due at once) opens the device.
+    // Throws std::invalid_argument for an unsupported baud rate or an empty path.
+    TtySource(TtyOptions options, hal::MeasurementSink& sink, hal::RawTap* tap);
+    ~TtySource() override;
+    TtySource(const TtySource&) = delete;
+    TtySource& operator=(const TtySource&) = delete;
+
+    std::string name() const override;
+    int fd() const override { return fd_; }
+    void on_readable(hal::MonoTime now) override;
+    std::optional<hal::MonoTime> wake_at() const override;
+    void on_wake(hal::MonoTime now) override;
+    hal::Counters counters() const override;
+
+private:
+    void try_open(hal::MonoTime now);
+    void lose(hal::MonoTime now, const std::string& why);
+    void close_fd();
+
+    TtyOptions options_;
+    hal::MeasurementSink& sink_;
+    hal::RawTap* tap_;
+    NmeaStreamDecoder decoder_;
+    int fd_ = -1;
+    bool ever_opened_ = false;
+    bool lost_reported_ = false;  // a Lost was emitted and no Recovered yet
+    std::optional<hal::MonoTime> retry_at_ = hal::MonoTime{};  // due at once
+    hal::Duration backoff_;
+    std::optional<hal::MonoTime> last_rx_;  // bytes since the last flush, at this time
+    std::uint64_t opens_ = 0;
+    std::uint64_t open_failures_ = 0;
+    std::uint64_t losses_ = 0;
+    std::uint64_t bytes_ = 0;
+    std::uint64_t silence_flushes_ = 0;
+};
+
+}  // namespace seampos::drivers::gnss

@@ -1,0 +1,82 @@
+// A recording folder as a source: the device's gnss.nmea lines go through the same
+// NmeaStreamDecoder a live tty uses, pps.csv rows become PpsEdge. Measurements
+// carry the RECORDED times; only the pacing follows the real monotonic clock.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drivers/gnss/nmea_stream.hpp"
+#include "drivers/replay/recording.hpp"
+#include "hal/source.hpp"
+
+namespace seampos::drivers::replay {
+
+struct ReplayOptions {
+    double rate = 1.0;  // recorded seconds per real second (2.0 = twice as fast)
+    bool fast = false;  // ignore recorded pace; emit as fast as the loop allows
+    std::string device;  // empty = first device in the manifest
+    std::size_t max_records_per_wake = 64;  // bounds one on_wake so the loop keeps serving clients
+};
+
+// Same as the live driver: an epoch still open after this much silence is emitted.
+inline constexpr hal::Duration kNmeaSilenceFlush = std::chrono::milliseconds(1500);
+
+class ReplaySource final : public hal::Source {
+public:
+    // Reads the manifest and the device's files. Throws RecordingError with a clear message.
+    ReplaySource(std::filesystem::path dir, ReplayOptions options, hal::MeasurementSink& sink);
+
+    // Nothing is emitted before start(); the first recorded time maps to `now`.
+    void start(hal::MonoTime now);
+    // Backpressure from the daemon (--fast): while paused nothing is emitted.
+    void set_paused(bool paused);
+    const Manifest& manifest() const { return manifest_; }
+    const std::string& device() const { return device_; }
+    // Bad lines met while loading (also logged as warnings).
+    const std::vector<BadLine>& bad_lines() const { return report_.bad_lines; }
+
+    std::string name() const override;
+    int fd() const override { return -1; }
+    void on_readable(hal::MonoTime) override {}
+    std::optional<hal::MonoTime> wake_at() const override;
+    void on_wake(hal::MonoTime now) override;
+    // True once everything, then the Finished event, has been emitted.
+    bool finished() const override { return finished_; }
+    hal::Counters counters() const override;
+
+private:
+    // One timeline entry: an NMEA line (index into nmea_.records) or a PPS edge.
+    struct Item {
+        hal::MonoTime t;
+        bool is_pps = false;
+        std::size_t index = 0;
+    };
+    void build_timeline();
+    hal::MonoTime due_time(hal::MonoTime recorded) const;
+    void emit(const Item& item);
+    void finish();
+
+    std::filesystem::path dir_;
+    ReplayOptions options_;
+    hal::MeasurementSink& sink_;
+    Manifest manifest_;
+    std::string device_;
+    NmeaFile nmea_;
+    std::vector<hal::PpsEdge> pps_;
+    ReadReport report_;  // nmea and pps files together
+    std::vector<Item> timeline_;
+    std::optional<gnss::NmeaStreamDecoder> decoder_;
+    std::size_t next_ = 0;
+    std::optional<hal::MonoTime> start_real_;
+    std::optional<hal::MonoTime> last_nmea_t_;  // recorded time of the last line pushed
+    std::optional<hal::MonoTime> last_wake_;
+    bool paused_ = false;
+    bool finished_ = false;
+    std::uint64_t pps_edges_ = 0;
+};
+
+}  // namespace seampos::drivers::replay

@@ -1,0 +1,76 @@
+// Shared by the replay tests: a sink that keeps what it gets, temp folders.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hal/source.hpp"
+
+namespace seampos::test {
+
+struct CollectingSink final : hal::MeasurementSink {
+    std::vector<hal::Measurement> all;
+    void on_measurement(const hal::Measurement& m) override { all.push_back(m); }
+    template <class T>
+    std::vector<T> of() const {
+        std::vector<T> out;
+        for (const auto& m : all) {
+            if (const T* t = std::get_if<T>(&m)) out.push_back(*t);
+        }
+        return out;
+    }
+    std::vector<hal::SourceEvent::Kind> event_kinds() const {
+        std::vector<hal::SourceEvent::Kind> out;
+        for (const auto& e : of<hal::SourceEvent>()) out.push_back(e.kind);
+        return out;
+    }
+};
+
+// A fresh folder under the system temp dir, removed at the end of the test.
+class TempDir {
+public:
+    TempDir() {
+        std::random_device rd;
+        path_ = std::filesystem::temp_directory_path() /
+                ("seampos-test-" + std::to_string(rd()) + "-" + std::to_string(rd()));
+        std::filesystem::create_directories(path_);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        std::filesystem::remove_all(path_, ec);
+    }
+    const std::filesystem::path& path() const { return path_; }
+    std::filesystem::path operator/(const std::string& rel) const { return path_ / rel; }
+
+private:
+    std::filesystem::path path_;
+};
+
+inline void write_file(const std::filesystem::path& p, const std::string& text) {
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream out(p, std::ios::binary | std::ios::trunc);
+    out << text;
+}
+
+inline std::string read_file(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+inline std::uint64_t counter(const hal::Counters& cs, const std::string& name) {
+    for (const auto& [k, v] : cs) {
+        if (k == name) return v;
+    }
+    ADD_FAILURE() << "no counter " << name;
+    return 0;
+}
+
+}  // namespace seampos::test
