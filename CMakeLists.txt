@@ -36,6 +36,7 @@ add_subdirectory(engine)
 add_subdirectory(daemon)
 add_subdirectory(tools)
 add_subdirectory(config)
+add_subdirectory(systemd)
 
 if(SEAMPOS_BUILD_TESTS)
     enable_testing()

@@ -1,1 +1,91 @@
-// placeholder: written by its owner
+#include "drivers/registry.hpp"
+
+#include <array>
+#include <charconv>
+
+#include "drivers/gnss/gpsd_source.hpp"
+#include "drivers/gnss/tty_source.hpp"
+#include "drivers/pps/gpio_pps.hpp"
+#include "drivers/pps/kernel_pps.hpp"
+
+namespace seampos::drivers {
+
+namespace {
+
+std::string join_keys(std::span<const std::string_view> keys) {
+    std::string out;
+    for (auto k : keys) out += (out.empty() ? "" : ", ") + std::string(k);
+    return out;
+}
+
+// Every option key must be one the driver declares; a typo must not pass silently.
+void check_keys(const DriverSpec& spec, std::span<const std::string_view> keys) {
+    for (const auto& [key, value] : spec.options) {
+        bool known = false;
+        for (auto k : keys) known = known || k == key;
+        if (!known) {
+            throw DriverOptionError(key, "driver " + spec.driver + ": unknown option \"" + key +
+                                             "\" (accepted: " + join_keys(keys) + ")");
+        }
+    }
+}
+
+constexpr std::array<std::string_view, 2> kTtyKeys{"path", "baud"};
+
+std::unique_ptr<hal::Source> make_nmea_tty(const DriverSpec& spec, hal::MeasurementSink& sink,
+                                           hal::RawTap* tap) {
+    gnss::TtyOptions o;
+    auto path = spec.options.find("path");
+    if (path == spec.options.end() || path->second.empty()) {
+        throw DriverOptionError("path", "driver nmea-tty: \"path\" is required (e.g. /dev/ttyACM0)");
+    }
+    o.path = path->second;
+    if (auto baud = spec.options.find("baud"); baud != spec.options.end()) {
+        const std::string& v = baud->second;
+        int b = 0;
+        auto r = std::from_chars(v.data(), v.data() + v.size(), b);
+        if (r.ec != std::errc{} || r.ptr != v.data() + v.size() || !gnss::is_supported_baud(b)) {
+            throw DriverOptionError("baud", "driver nmea-tty: baud \"" + v +
+                                                "\" is not one of 4800, 9600, 19200, 38400, "
+                                                "57600, 115200, 230400, 460800, 921600");
+        }
+        o.baud = b;
+    }
+    if (!spec.device.empty()) o.device = spec.device;
+    return std::make_unique<gnss::TtySource>(std::move(o), sink, tap);
+}
+
+const std::array<DriverEntry, 4> kDrivers{{
+    {"nmea-tty", "NMEA 0183 GNSS receiver on a serial or USB tty", kTtyKeys, &make_nmea_tty},
+    {"gpsd", "a running gpsd, through libgps (TPV, SKY, GST)", gnss::kGpsdOptionKeys,
+     &gnss::make_gpsd_source},
+    {"pps-kernel", "kernel PPS device (RFC 2783, /dev/ppsN)", pps::kKernelPpsOptionKeys,
+     &pps::make_kernel_pps_source},
+    {"pps-gpio", "PPS on a GPIO line (libgpiod rising-edge events)", pps::kGpioPpsOptionKeys,
+     &pps::make_gpio_pps_source},
+}};
+
+}  // namespace
+
+std::span<const DriverEntry> driver_table() { return kDrivers; }
+
+const DriverEntry* find_driver(std::string_view name) {
+    for (const auto& d : kDrivers) {
+        if (d.name == name) return &d;
+    }
+    return nullptr;
+}
+
+std::unique_ptr<hal::Source> make_source(const DriverSpec& spec, hal::MeasurementSink& sink,
+                                         hal::RawTap* tap) {
+    const DriverEntry* entry = find_driver(spec.driver);
+    if (entry == nullptr) {
+        std::string names;
+        for (const auto& d : kDrivers) names += (names.empty() ? "" : ", ") + std::string(d.name);
+        throw std::invalid_argument("unknown driver \"" + spec.driver + "\" (known: " + names + ")");
+    }
+    check_keys(spec, entry->option_keys);
+    return entry->make(spec, sink, tap);
+}
+
+}  // namespace seampos::drivers
