@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds seampos and runs every test: the default build's full suite (unit,
-# gpsd regression, daemon integration with real gpsd clients, pty), the unit
-# tests again under ASan+UBSan, and a short run of every fuzz target.
+# gpsd regression, daemon integration with real gpsd clients, pty), the
+# whole suite again under ASan+UBSan, and a short run of every fuzz target.
 # Installs the Debian packages first, so it works on a fresh Debian 12 machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +17,7 @@ run_preset() {
     ctest --preset "${preset}" -j "${jobs}" "$@"
 }
 
-run_preset asan -L unit
+run_preset asan
 run_preset fuzz
 # The full suite last, so its summary is the closing line.
 run_preset default
