@@ -145,7 +145,7 @@ std::optional<json> Connection::read_object(std::chrono::milliseconds timeout) {
         const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
         if (n < 0 && errno == EINTR) continue;
         if (n < 0) throw ClientError("reading from " + where_ + ": " + std::strerror(errno));
-        if (n == 0) throw ClientError("seamposd at " + where_ + " closed the connection");
+        if (n == 0) throw ConnectionClosed("seamposd at " + where_ + " closed the connection");
         lines_.append(std::string_view(buf, static_cast<std::size_t>(n)));
     }
 }

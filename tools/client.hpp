@@ -21,6 +21,11 @@ struct ClientError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+// The daemon ended the connection in order (end of a replay, shutdown).
+struct ConnectionClosed : ClientError {
+    using ClientError::ClientError;
+};
+
 struct Endpoint {
     std::string socket_path = std::string(kDefaultSocket);
     std::string tcp_host;  // non-empty: connect over TCP instead of the Unix socket
@@ -52,7 +57,7 @@ public:
 
     void send(std::string_view command);
     // The next JSON object, or empty when `timeout` passes first. Non-JSON lines are
-    // skipped. Throws ClientError when the daemon closes the connection.
+    // skipped. Throws ConnectionClosed when the daemon closes the connection.
     std::optional<nlohmann::json> read_object(std::chrono::milliseconds timeout);
     // Reads until an object of `cls` arrives (others are skipped), or the deadline.
     std::optional<nlohmann::json> wait_for(std::string_view cls, std::chrono::milliseconds timeout);

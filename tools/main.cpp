@@ -44,7 +44,14 @@ int run_watch(const ConnectArgs& args, bool json, long long count, double timeou
     // Without --timeout, wait for fixes as long as the daemon runs.
     const auto wait = timeout_s > 0 ? ms(timeout_s) : std::chrono::hours(24 * 365);
     while (count <= 0 || seen < count) {
-        auto tpv = c.wait_for("TPV", wait);
+        std::optional<nlohmann::json> tpv;
+        try {
+            tpv = c.wait_for("TPV", wait);
+        } catch (const seampos::tools::ConnectionClosed& e) {
+            // Without --count, the daemon ending the stream (a finished replay) is the end.
+            std::fprintf(stderr, "seampos watch: %s after %lld fixes\n", e.what(), seen);
+            return count <= 0 ? 0 : 1;
+        }
         if (!tpv) {
             std::fprintf(stderr, "seampos watch: no TPV within %.1f s\n", timeout_s);
             return 1;
