@@ -18,7 +18,6 @@ function(seampos_fuzz_target name)
     set_tests_properties(${name}_corpus_dir PROPERTIES FIXTURES_SETUP ${name}_corpus)
 endfunction()
 
-enable_testing()
 seampos_fuzz_target(fuzz_nmea seampos_drivers)
 seampos_fuzz_target(fuzz_request seampos_protocol)
 seampos_fuzz_target(fuzz_pps_csv seampos_drivers)
