@@ -1,7 +1,6 @@
 #include "drivers/registry.hpp"
 
 #include <array>
-#include <charconv>
 
 #include "drivers/gnss/gpsd_source.hpp"
 #include "drivers/gnss/tty_source.hpp"
@@ -30,33 +29,9 @@ void check_keys(const DriverSpec& spec, std::span<const std::string_view> keys) 
     }
 }
 
-constexpr std::array<std::string_view, 2> kTtyKeys{"path", "baud"};
-
-std::unique_ptr<hal::Source> make_nmea_tty(const DriverSpec& spec, hal::MeasurementSink& sink,
-                                           hal::RawTap* tap) {
-    gnss::TtyOptions o;
-    auto path = spec.options.find("path");
-    if (path == spec.options.end() || path->second.empty()) {
-        throw DriverOptionError("path", "driver nmea-tty: \"path\" is required (e.g. /dev/ttyACM0)");
-    }
-    o.path = path->second;
-    if (auto baud = spec.options.find("baud"); baud != spec.options.end()) {
-        const std::string& v = baud->second;
-        int b = 0;
-        auto r = std::from_chars(v.data(), v.data() + v.size(), b);
-        if (r.ec != std::errc{} || r.ptr != v.data() + v.size() || !gnss::is_supported_baud(b)) {
-            throw DriverOptionError("baud", "driver nmea-tty: baud \"" + v +
-                                                "\" is not one of 4800, 9600, 19200, 38400, "
-                                                "57600, 115200, 230400, 460800, 921600");
-        }
-        o.baud = b;
-    }
-    if (!spec.device.empty()) o.device = spec.device;
-    return std::make_unique<gnss::TtySource>(std::move(o), sink, tap);
-}
-
 const std::array<DriverEntry, 4> kDrivers{{
-    {"nmea-tty", "NMEA 0183 GNSS receiver on a serial or USB tty", kTtyKeys, &make_nmea_tty},
+    {"nmea-tty", "NMEA 0183 GNSS receiver on a serial or USB tty", gnss::kTtyOptionKeys,
+     &gnss::make_tty_source},
     {"gpsd", "a running gpsd, through libgps (TPV, SKY, GST)", gnss::kGpsdOptionKeys,
      &gnss::make_gpsd_source},
     {"pps-kernel", "kernel PPS device (RFC 2783, /dev/ppsN)", pps::kKernelPpsOptionKeys,

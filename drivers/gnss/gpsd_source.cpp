@@ -24,11 +24,8 @@ GpsdSource::GpsdSource(GpsdOptions options, hal::MeasurementSink& sink, hal::Raw
       sink_(sink),
       tap_(tap),
       data_(std::make_unique<gps_data_t>()),
-      backoff_(options_.backoff_min) {
+      reconnect_(options_.backoff) {
     if (options_.host.empty()) throw std::invalid_argument("gpsd: the host is empty");
-    if (options_.backoff_min <= hal::Duration::zero()) options_.backoff_min = 250ms;
-    if (options_.backoff_max < options_.backoff_min) options_.backoff_max = options_.backoff_min;
-    backoff_ = options_.backoff_min;
 }
 
 GpsdSource::~GpsdSource() { disconnect(); }
@@ -44,14 +41,9 @@ void GpsdSource::disconnect() {
 }
 
 void GpsdSource::fail_connect(hal::MonoTime now, const std::string& why) {
-    ++connect_failures_;
-    if (!lost_reported_) {
-        // Reported once per outage, not per retry.
-        lost_reported_ = true;
+    if (reconnect_.on_failure(now)) {
         sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
     }
-    retry_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void GpsdSource::try_connect(hal::MonoTime now) {
@@ -70,27 +62,16 @@ void GpsdSource::try_connect(hal::MonoTime now) {
         disconnect();
         return fail_connect(now, "gpsd " + where() + ": watch request failed: " + why);
     }
-    ++connects_;
-    retry_at_.reset();
-    backoff_ = options_.backoff_min;
     last_gst_.reset();
     last_gst_time_.reset();
-    const auto kind = ever_connected_ || lost_reported_ ? hal::SourceEvent::Kind::Recovered
-                                                        : hal::SourceEvent::Kind::Opened;
-    ever_connected_ = true;
-    lost_reported_ = false;
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, "gpsd " + where()});
+    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), "gpsd " + where()});
 }
 
 void GpsdSource::lose(hal::MonoTime now, const std::string& why) {
     disconnect();
-    ++losses_;
-    lost_reported_ = true;
+    reconnect_.on_lost(now);
     sink_.on_measurement(
         hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, "gpsd " + where() + ": " + why});
-    backoff_ = options_.backoff_min;
-    retry_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void GpsdSource::on_readable(hal::MonoTime now) {
@@ -156,7 +137,7 @@ void GpsdSource::handle_tpv(hal::MonoTime now) {
 }
 
 std::optional<hal::MonoTime> GpsdSource::wake_at() const {
-    if (!connected_) return retry_at_;
+    if (!connected_) return reconnect_.retry_at();
     if (more_lines_) return hal::MonoTime{};  // at once
     return std::nullopt;
 }
@@ -166,12 +147,14 @@ void GpsdSource::on_wake(hal::MonoTime now) {
         if (more_lines_) on_readable(now);
         return;
     }
-    if (retry_at_ && now >= *retry_at_) try_connect(now);
+    if (reconnect_.retry_due(now)) try_connect(now);
 }
 
 hal::Counters GpsdSource::counters() const {
-    return {{"connects", connects_}, {"connect_failures", connect_failures_},
-            {"losses", losses_},     {"lines", lines_},
+    return {{"connects", reconnect_.successes()},
+            {"connect_failures", reconnect_.failures()},
+            {"losses", reconnect_.losses()},
+            {"lines", lines_},
             {"fixes", fixes_},       {"skies", skies_},
             {"gsts", gsts_},         {"nmea_lines", nmea_lines_},
             {"gpsd_errors", gpsd_errors_}, {"dropped", dropped_}};

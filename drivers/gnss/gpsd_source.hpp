@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "drivers/gnss/gpsd_decode.hpp"
+#include "drivers/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -27,8 +28,7 @@ struct GpsdOptions {
     std::string host = "localhost";
     std::string port = "2947";
     std::string device = "gnss0";
-    hal::Duration backoff_min = 250ms;
-    hal::Duration backoff_max = 8s;
+    BackoffOptions backoff;
     GpsdDecodeOptions decode;
 };
 
@@ -61,17 +61,11 @@ private:
     hal::RawTap* tap_;
     std::unique_ptr<gps_data_t> data_;  // large (skyview, AIS union): kept off the stack
     bool connected_ = false;
-    bool ever_connected_ = false;
-    bool lost_reported_ = false;
     bool more_lines_ = false;  // the per-call line budget ran out; continue at once
-    std::optional<hal::MonoTime> retry_at_ = hal::MonoTime{};
-    hal::Duration backoff_;
+    Reconnect reconnect_;
     std::optional<hal::GnssErrorStats> last_gst_;
     std::optional<hal::UtcTime> last_gst_time_;
     std::array<char, 8192> line_{};
-    std::uint64_t connects_ = 0;
-    std::uint64_t connect_failures_ = 0;
-    std::uint64_t losses_ = 0;
     std::uint64_t lines_ = 0;
     std::uint64_t fixes_ = 0;
     std::uint64_t skies_ = 0;

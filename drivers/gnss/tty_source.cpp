@@ -4,9 +4,9 @@
 #include <termios.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <array>
 #include <cerrno>
+#include <charconv>
 #include <cstring>
 #include <stdexcept>
 
@@ -59,15 +59,12 @@ TtySource::TtySource(TtyOptions options, hal::MeasurementSink& sink, hal::RawTap
       sink_(sink),
       tap_(tap),
       decoder_(options_.device, sink, options_.nmea),
-      backoff_(options_.backoff_min) {
+      reconnect_(options_.backoff) {
     if (options_.path.empty()) throw std::invalid_argument("nmea-tty: the device path is empty");
     if (!is_supported_baud(options_.baud)) {
         throw std::invalid_argument("nmea-tty: unsupported baud rate " + std::to_string(options_.baud) +
                                     " (use 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800 or 921600)");
     }
-    if (options_.backoff_min <= hal::Duration::zero()) options_.backoff_min = 250ms;
-    if (options_.backoff_max < options_.backoff_min) options_.backoff_max = options_.backoff_min;
-    backoff_ = options_.backoff_min;
 }
 
 TtySource::~TtySource() { close_fd(); }
@@ -79,49 +76,31 @@ void TtySource::close_fd() {
     fd_ = -1;
 }
 
-void TtySource::try_open(hal::MonoTime now) {
-    std::string why;
-    const int fd = ::open(options_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) {
-        why = options_.path + ": " + std::strerror(errno);
-    } else if (std::string err = configure(fd, *speed_for(options_.baud)); !err.empty()) {
-        why = options_.path + ": " + err;
-        ::close(fd);
+void TtySource::fail_open(hal::MonoTime now, const std::string& why) {
+    if (reconnect_.on_failure(now)) {
+        sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
     }
-    if (!why.empty()) {
-        ++open_failures_;
-        if (!lost_reported_) {
-            // Reported once per outage, not per retry.
-            lost_reported_ = true;
-            sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
-        }
-        retry_at_ = now + backoff_;
-        backoff_ = std::min(backoff_ * 2, options_.backoff_max);
-        return;
+}
+
+void TtySource::try_open(hal::MonoTime now) {
+    const int fd = ::open(options_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return fail_open(now, options_.path + ": " + std::strerror(errno));
+    if (std::string err = configure(fd, *speed_for(options_.baud)); !err.empty()) {
+        ::close(fd);
+        return fail_open(now, options_.path + ": " + err);
     }
     fd_ = fd;
-    ++opens_;
-    retry_at_.reset();
-    backoff_ = options_.backoff_min;
-    const auto kind = ever_opened_ || lost_reported_ ? hal::SourceEvent::Kind::Recovered
-                                                     : hal::SourceEvent::Kind::Opened;
-    ever_opened_ = true;
-    lost_reported_ = false;
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, options_.path});
+    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), options_.path});
 }
 
 void TtySource::lose(hal::MonoTime now, const std::string& why) {
     close_fd();
-    ++losses_;
     decoder_.reset_framing();
     decoder_.flush(now);
     last_rx_.reset();
-    lost_reported_ = true;
+    reconnect_.on_lost(now);
     sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost,
                                           options_.path + ": " + why});
-    backoff_ = options_.backoff_min;
-    retry_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void TtySource::on_readable(hal::MonoTime now) {
@@ -144,14 +123,14 @@ void TtySource::on_readable(hal::MonoTime now) {
 }
 
 std::optional<hal::MonoTime> TtySource::wake_at() const {
-    if (fd_ < 0) return retry_at_;
+    if (fd_ < 0) return reconnect_.retry_at();
     if (last_rx_) return *last_rx_ + kTtySilenceFlush;
     return std::nullopt;
 }
 
 void TtySource::on_wake(hal::MonoTime now) {
     if (fd_ < 0) {
-        if (retry_at_ && now >= *retry_at_) try_open(now);
+        if (reconnect_.retry_due(now)) try_open(now);
         return;
     }
     if (last_rx_ && now - *last_rx_ >= kTtySilenceFlush) {
@@ -162,13 +141,43 @@ void TtySource::on_wake(hal::MonoTime now) {
 }
 
 hal::Counters TtySource::counters() const {
-    hal::Counters out{{"opens", opens_},
-                      {"open_failures", open_failures_},
-                      {"losses", losses_},
+    hal::Counters out{{"opens", reconnect_.successes()},
+                      {"open_failures", reconnect_.failures()},
+                      {"losses", reconnect_.losses()},
                       {"bytes", bytes_},
                       {"silence_flushes", silence_flushes_}};
     for (auto& c : decoder_.counter_list()) out.push_back(std::move(c));
     return out;
+}
+
+const std::array<std::string_view, 2> kTtyOptionKeys{"path", "baud"};
+
+namespace {
+
+int parse_baud(const std::string& v) {
+    int b = 0;
+    const auto r = std::from_chars(v.data(), v.data() + v.size(), b);
+    if (r.ec != std::errc{} || r.ptr != v.data() + v.size() || !is_supported_baud(b)) {
+        throw DriverOptionError("baud", "driver nmea-tty: baud \"" + v +
+                                            "\" is not one of 4800, 9600, 19200, 38400, "
+                                            "57600, 115200, 230400, 460800, 921600");
+    }
+    return b;
+}
+
+}  // namespace
+
+std::unique_ptr<hal::Source> make_tty_source(const DriverSpec& spec, hal::MeasurementSink& sink,
+                                             hal::RawTap* tap) {
+    TtyOptions o;
+    auto path = spec.options.find("path");
+    if (path == spec.options.end() || path->second.empty()) {
+        throw DriverOptionError("path", "driver nmea-tty: \"path\" is required (e.g. /dev/ttyACM0)");
+    }
+    o.path = path->second;
+    if (auto baud = spec.options.find("baud"); baud != spec.options.end()) o.baud = parse_baud(baud->second);
+    if (!spec.device.empty()) o.device = spec.device;
+    return std::make_unique<TtySource>(std::move(o), sink, tap);
 }
 
 }  // namespace seampos::drivers::gnss

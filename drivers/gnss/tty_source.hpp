@@ -3,13 +3,18 @@
 // closed, reported Lost, and reopened with exponential backoff; Recovered follows.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 
 #include "drivers/gnss/nmea_stream.hpp"
+#include "drivers/reconnect.hpp"
+#include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
 namespace seampos::drivers::gnss {
@@ -20,8 +25,7 @@ struct TtyOptions {
     std::string path;
     int baud = 9600;
     std::string device = "gnss0";
-    hal::Duration backoff_min = 250ms;
-    hal::Duration backoff_max = 8s;
+    BackoffOptions backoff;
     NmeaStreamOptions nmea;
 };
 
@@ -50,6 +54,7 @@ public:
 
 private:
     void try_open(hal::MonoTime now);
+    void fail_open(hal::MonoTime now, const std::string& why);
     void lose(hal::MonoTime now, const std::string& why);
     void close_fd();
 
@@ -58,16 +63,16 @@ private:
     hal::RawTap* tap_;
     NmeaStreamDecoder decoder_;
     int fd_ = -1;
-    bool ever_opened_ = false;
-    bool lost_reported_ = false;  // a Lost was emitted and no Recovered yet
-    std::optional<hal::MonoTime> retry_at_ = hal::MonoTime{};  // due at once
-    hal::Duration backoff_;
+    Reconnect reconnect_;
     std::optional<hal::MonoTime> last_rx_;  // bytes since the last flush, at this time
-    std::uint64_t opens_ = 0;
-    std::uint64_t open_failures_ = 0;
-    std::uint64_t losses_ = 0;
     std::uint64_t bytes_ = 0;
     std::uint64_t silence_flushes_ = 0;
 };
+
+// Registry entry: driver "nmea-tty", options path (required, e.g. /dev/ttyACM0) and
+// baud (one of supported_bauds(), default 9600).
+extern const std::array<std::string_view, 2> kTtyOptionKeys;
+std::unique_ptr<hal::Source> make_tty_source(const DriverSpec& spec, hal::MeasurementSink& sink,
+                                             hal::RawTap* tap);
 
 }  // namespace seampos::drivers::gnss

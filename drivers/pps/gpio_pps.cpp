@@ -3,7 +3,6 @@
 #include <gpiod.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -37,11 +36,8 @@ std::optional<std::int64_t> event_time_to_mono(std::int64_t t_event_ns, const Cl
 }
 
 GpioPpsSource::GpioPpsSource(GpioPpsOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
-    : options_(std::move(options)), sink_(sink), tap_(tap), backoff_(options_.backoff_min) {
+    : options_(std::move(options)), sink_(sink), tap_(tap), reconnect_(options_.backoff) {
     if (options_.chip.empty()) throw std::invalid_argument("pps-gpio: the chip is empty");
-    if (options_.backoff_min <= hal::Duration::zero()) options_.backoff_min = 250ms;
-    if (options_.backoff_max < options_.backoff_min) options_.backoff_max = options_.backoff_min;
-    backoff_ = options_.backoff_min;
 }
 
 GpioPpsSource::~GpioPpsSource() { release(); }
@@ -62,13 +58,9 @@ void GpioPpsSource::release() {
 
 void GpioPpsSource::fail_open(hal::MonoTime now, const std::string& why) {
     release();
-    ++open_failures_;
-    if (!lost_reported_) {
-        lost_reported_ = true;
+    if (reconnect_.on_failure(now)) {
         sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
     }
-    retry_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void GpioPpsSource::try_open(hal::MonoTime now) {
@@ -83,26 +75,15 @@ void GpioPpsSource::try_open(hal::MonoTime now) {
     }
     event_fd_ = ::gpiod_line_event_get_fd(line_);
     if (event_fd_ < 0) return fail_open(now, where() + ": no event fd: " + std::strerror(errno));
-    ++opens_;
     sequence_ = 0;
-    retry_at_.reset();
-    backoff_ = options_.backoff_min;
-    const auto kind = ever_opened_ || lost_reported_ ? hal::SourceEvent::Kind::Recovered
-                                                     : hal::SourceEvent::Kind::Opened;
-    ever_opened_ = true;
-    lost_reported_ = false;
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, where()});
+    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), where()});
 }
 
 void GpioPpsSource::lose(hal::MonoTime now, const std::string& why) {
     release();
-    ++losses_;
-    lost_reported_ = true;
+    reconnect_.on_lost(now);
     sink_.on_measurement(
         hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, where() + ": " + why});
-    backoff_ = options_.backoff_min;
-    retry_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void GpioPpsSource::on_readable(hal::MonoTime now) {
@@ -132,13 +113,14 @@ void GpioPpsSource::on_readable(hal::MonoTime now) {
 }
 
 void GpioPpsSource::on_wake(hal::MonoTime now) {
-    if (event_fd_ >= 0 || !retry_at_ || now < *retry_at_) return;
-    try_open(now);
+    if (event_fd_ < 0 && reconnect_.retry_due(now)) try_open(now);
 }
 
 hal::Counters GpioPpsSource::counters() const {
-    return {{"opens", opens_},   {"open_failures", open_failures_},
-            {"losses", losses_}, {"edges", edges_},
+    return {{"opens", reconnect_.successes()},
+            {"open_failures", reconnect_.failures()},
+            {"losses", reconnect_.losses()},
+            {"edges", edges_},
             {"realtime_stamps", realtime_stamps_}, {"stale_edges", stale_edges_}};
 }
 

@@ -19,6 +19,7 @@
 #include <string_view>
 
 #include "drivers/pps/kernel_pps.hpp"
+#include "drivers/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -36,8 +37,7 @@ struct GpioPpsOptions {
     std::string chip;       // gpiochip0, /dev/gpiochip0, a label or a number
     unsigned line = 0;      // line offset on the chip
     std::string device = "pps0";
-    hal::Duration backoff_min = 250ms;
-    hal::Duration backoff_max = 8s;
+    BackoffOptions backoff;
 };
 
 class GpioPpsSource final : public hal::Source {
@@ -51,7 +51,7 @@ public:
     std::string name() const override;
     int fd() const override { return event_fd_; }
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override { return retry_at_; }
+    std::optional<hal::MonoTime> wake_at() const override { return reconnect_.retry_at(); }
     void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
 
@@ -68,14 +68,8 @@ private:
     gpiod_chip* chip_ = nullptr;
     gpiod_line* line_ = nullptr;
     int event_fd_ = -1;
-    bool ever_opened_ = false;
-    bool lost_reported_ = false;
-    std::optional<hal::MonoTime> retry_at_ = hal::MonoTime{};
-    hal::Duration backoff_;
+    Reconnect reconnect_;
     std::uint64_t sequence_ = 0;
-    std::uint64_t opens_ = 0;
-    std::uint64_t open_failures_ = 0;
-    std::uint64_t losses_ = 0;
     std::uint64_t edges_ = 0;
     std::uint64_t realtime_stamps_ = 0;  // events stamped on CLOCK_REALTIME (kernel < 5.7)
     std::uint64_t stale_edges_ = 0;

@@ -4,7 +4,6 @@
 #include <sys/timepps.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <limits>
@@ -85,12 +84,9 @@ ClockSample sample_clocks() {
 
 KernelPpsSource::KernelPpsSource(KernelPpsOptions options, hal::MeasurementSink& sink,
                                  hal::RawTap* tap)
-    : options_(std::move(options)), sink_(sink), tap_(tap), backoff_(options_.backoff_min) {
+    : options_(std::move(options)), sink_(sink), tap_(tap), reconnect_(options_.backoff) {
     if (options_.path.empty()) throw std::invalid_argument("pps-kernel: the device path is empty");
     if (options_.poll_interval <= hal::Duration::zero()) options_.poll_interval = 100ms;
-    if (options_.backoff_min <= hal::Duration::zero()) options_.backoff_min = 250ms;
-    if (options_.backoff_max < options_.backoff_min) options_.backoff_max = options_.backoff_min;
-    backoff_ = options_.backoff_min;
 }
 
 KernelPpsSource::~KernelPpsSource() { close_device(); }
@@ -109,14 +105,10 @@ void KernelPpsSource::close_device() {
 }
 
 void KernelPpsSource::fail_open(hal::MonoTime now, const std::string& why) {
-    ++open_failures_;
     close_device();
-    if (!lost_reported_) {
-        lost_reported_ = true;
+    if (reconnect_.on_failure(now)) {
         sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
     }
-    next_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void KernelPpsSource::try_open(hal::MonoTime now) {
@@ -149,30 +141,20 @@ void KernelPpsSource::try_open(hal::MonoTime now) {
     } else if ((params.mode & PPS_CAPTUREASSERT) == 0) {
         return fail_open(now, options_.path + ": read-only and not capturing assert edges");
     }
-    ++opens_;
     sequence_.reset();
-    backoff_ = options_.backoff_min;
-    next_at_ = now;  // fetch at once, to learn the current sequence
-    const auto kind = ever_opened_ || lost_reported_ ? hal::SourceEvent::Kind::Recovered
-                                                     : hal::SourceEvent::Kind::Opened;
-    ever_opened_ = true;
-    lost_reported_ = false;
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, options_.path});
+    next_poll_at_ = now;  // fetch at once, to learn the current sequence
+    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), options_.path});
 }
 
 void KernelPpsSource::lose(hal::MonoTime now, const std::string& why) {
     close_device();
-    ++losses_;
-    lost_reported_ = true;
+    reconnect_.on_lost(now);
     sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost,
                                           options_.path + ": " + why});
-    backoff_ = options_.backoff_min;
-    next_at_ = now + backoff_;
-    backoff_ = std::min(backoff_ * 2, options_.backoff_max);
 }
 
 void KernelPpsSource::poll_once(hal::MonoTime now) {
-    next_at_ = now + options_.poll_interval;
+    next_poll_at_ = now + options_.poll_interval;
     pps_info_t info{};
     const timespec zero{0, 0};  // return the latest capture at once, never block the loop
     if (::time_pps_fetch(handle_, PPS_TSFMT_TSPEC, &info, &zero) != 0) {
@@ -208,16 +190,23 @@ void KernelPpsSource::emit(std::int64_t t_mono_ns, std::uint64_t sequence, hal::
     sink_.on_measurement(std::move(edge));
 }
 
+std::optional<hal::MonoTime> KernelPpsSource::wake_at() const {
+    if (handle_ < 0) return reconnect_.retry_at();
+    return next_poll_at_;
+}
+
 void KernelPpsSource::on_wake(hal::MonoTime now) {
-    if (!next_at_ || now < *next_at_) return;
-    if (handle_ < 0) return try_open(now);
-    poll_once(now);
+    if (handle_ < 0) {
+        if (reconnect_.retry_due(now)) try_open(now);
+        return;
+    }
+    if (now >= next_poll_at_) poll_once(now);
 }
 
 hal::Counters KernelPpsSource::counters() const {
-    return {{"opens", opens_},
-            {"open_failures", open_failures_},
-            {"losses", losses_},
+    return {{"opens", reconnect_.successes()},
+            {"open_failures", reconnect_.failures()},
+            {"losses", reconnect_.losses()},
             {"edges", edges_},
             {"missed_edges", sequence_.missed()},
             {"sequence_restarts", sequence_.restarts()},

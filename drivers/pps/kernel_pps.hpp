@@ -25,6 +25,7 @@
 #include <string>
 #include <string_view>
 
+#include "drivers/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -86,8 +87,7 @@ struct KernelPpsOptions {
     std::string path;  // /dev/pps0
     std::string device = "pps0";
     hal::Duration poll_interval = 100ms;
-    hal::Duration backoff_min = 250ms;
-    hal::Duration backoff_max = 8s;
+    BackoffOptions backoff;
 };
 
 class KernelPpsSource final : public hal::Source {
@@ -101,7 +101,7 @@ public:
     std::string name() const override;
     int fd() const override { return -1; }  // timer-driven, see above
     void on_readable(hal::MonoTime) override {}
-    std::optional<hal::MonoTime> wake_at() const override { return next_at_; }
+    std::optional<hal::MonoTime> wake_at() const override;
     void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
 
@@ -118,14 +118,9 @@ private:
     hal::RawTap* tap_;
     int fd_ = -1;
     int handle_ = -1;  // pps_handle_t (an int on Linux)
-    bool ever_opened_ = false;
-    bool lost_reported_ = false;
-    std::optional<hal::MonoTime> next_at_ = hal::MonoTime{};
-    hal::Duration backoff_;
+    Reconnect reconnect_;  // while the device is closed
+    hal::MonoTime next_poll_at_{};  // while it is open
     SequenceTracker sequence_;
-    std::uint64_t opens_ = 0;
-    std::uint64_t open_failures_ = 0;
-    std::uint64_t losses_ = 0;
     std::uint64_t edges_ = 0;
     std::uint64_t stale_edges_ = 0;
     std::uint64_t fetch_errors_ = 0;

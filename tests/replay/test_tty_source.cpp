@@ -95,8 +95,8 @@ TEST(TtySource, ReadsAPtyLosesItOnHangupAndRecovers) {
     o.path = link.string();
     o.baud = 115200;
     o.device = "gnss0";
-    o.backoff_min = std::chrono::milliseconds(10);
-    o.backoff_max = std::chrono::milliseconds(40);
+    o.backoff.min = std::chrono::milliseconds(10);
+    o.backoff.max = std::chrono::milliseconds(40);
     TtySource src(o, sink, &tap);
     EXPECT_EQ(src.fd(), -1);  // no I/O until the loop wakes it
     ASSERT_TRUE(src.wake_at().has_value());
@@ -151,8 +151,8 @@ TEST(TtySource, AMissingDeviceIsLostOnceThenRecovered) {
     test::CollectingSink sink;
     TtyOptions o;
     o.path = link.string();
-    o.backoff_min = std::chrono::milliseconds(100);
-    o.backoff_max = std::chrono::milliseconds(250);
+    o.backoff.min = std::chrono::milliseconds(100);
+    o.backoff.max = std::chrono::milliseconds(250);
     TtySource src(o, sink, nullptr);
     auto t = mono_now();
     src.on_wake(t);

@@ -1,5 +1,5 @@
 # gpsd, kernel PPS and GPIO PPS sources, and the systemd unit.
-add_executable(test_sources test_gpsd_decode.cpp test_pps.cpp)
+add_executable(test_sources test_gpsd_decode.cpp test_pps.cpp test_reconnect.cpp)
 target_link_libraries(test_sources PRIVATE seampos_drivers seampos_test_support seampos_warnings)
 gtest_discover_tests(test_sources DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 

@@ -3,14 +3,7 @@
 // then killed and restarted to check Lost, Recovered and that fixes resume.
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netinet/in.h>
 #include <poll.h>
-#include <signal.h>
-#include <stdlib.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -18,12 +11,12 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "drivers/gnss/gpsd_source.hpp"
+#include "support/gpsd_pty.hpp"
 #include "support/shared_data.hpp"
 
 namespace seampos {
@@ -34,38 +27,10 @@ using drivers::gnss::GpsdOptions;
 using drivers::gnss::GpsdSource;
 using Kind = hal::SourceEvent::Kind;
 
-constexpr const char* kGpsd = "/usr/sbin/gpsd";
-
 hal::MonoTime mono_now() {
     timespec ts{};
     ::clock_gettime(CLOCK_MONOTONIC, &ts);
     return hal::mono_from_ns(ts.tv_sec * hal::kNsPerSecond + ts.tv_nsec);
-}
-
-int free_tcp_port() {
-    const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    if (s < 0 || ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-        ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-        if (s >= 0) ::close(s);
-        return -1;
-    }
-    ::close(s);
-    return ntohs(a.sin_port);
-}
-
-bool port_accepts(int port) {
-    const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<std::uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    const bool ok = s >= 0 && ::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    if (s >= 0) ::close(s);
-    return ok;
 }
 
 struct Collect final : hal::MeasurementSink {
@@ -92,75 +57,6 @@ struct Tap final : hal::RawTap {
         if (stream == "gnss.nmea") nmea.emplace_back(b.data(), b.size());
     }
 };
-
-// One gpsd on a pty; the pty master outlives gpsd restarts.
-class GpsdOnPty {
-public:
-    GpsdOnPty() {
-        master_ = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
-        char name[128] = {};
-        if (master_ < 0 || ::grantpt(master_) != 0 || ::unlockpt(master_) != 0 ||
-            ::ptsname_r(master_, name, sizeof name) != 0) {
-            return;
-        }
-        slave_ = name;
-        port_ = free_tcp_port();
-        dir_ = std::filesystem::temp_directory_path() / ("seampos-gpsd-" + std::to_string(::getpid()));
-        std::filesystem::create_directories(dir_);
-    }
-    ~GpsdOnPty() {
-        stop();
-        if (master_ >= 0) ::close(master_);
-        std::error_code ec;
-        std::filesystem::remove_all(dir_, ec);
-    }
-    bool ready() const { return master_ >= 0 && port_ > 0; }
-    int port() const { return port_; }
-    int master() const { return master_; }
-
-    // Starts gpsd and waits until it accepts connections.
-    bool start() {
-        const std::string port = std::to_string(port_);
-        const std::string control = (dir_ / "gpsd.sock").string();
-        pid_ = ::fork();
-        if (pid_ == 0) {
-            // -N foreground, -n open the device at once, -b never write to it.
-            ::execl(kGpsd, kGpsd, "-N", "-n", "-b", "-S", port.c_str(), "-F", control.c_str(),
-                    slave_.c_str(), static_cast<char*>(nullptr));
-            ::_exit(127);
-        }
-        for (int i = 0; i < 100 && pid_ > 0; ++i) {
-            if (port_accepts(port_)) return true;
-            ::usleep(50'000);
-        }
-        return false;
-    }
-    void stop() {
-        if (pid_ <= 0) return;
-        ::kill(pid_, SIGTERM);
-        int status = 0;
-        ::waitpid(pid_, &status, 0);
-        pid_ = -1;
-    }
-
-private:
-    int master_ = -1;
-    std::string slave_;
-    int port_ = -1;
-    pid_t pid_ = -1;
-    std::filesystem::path dir_;
-};
-
-std::vector<std::string> receiver_lines(const std::filesystem::path& log) {
-    std::vector<std::string> out;
-    std::ifstream in(log);
-    for (std::string line; std::getline(in, line);) {
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        if (line.empty() || line.front() == '#') continue;
-        out.push_back(line + "\r\n");
-    }
-    return out;
-}
 
 // Drives the source like the daemon's loop, feeding one log line to the pty
 // every kPace, until done() or the deadline.
@@ -219,13 +115,15 @@ void expect_mt3339_position(const Collect& c) {
 
 TEST(GpsdLive, FixesThroughRealGpsdSurviveItsRestart) {
     SEAMPOS_REQUIRE_SHARED(log, "data/gpsd-regress/mt3339.log");
-    if (!std::filesystem::exists(kGpsd)) {
-        if (test::running_in_ci()) FAIL() << kGpsd << " missing (scripts/install-deps.sh installs gpsd)";
-        GTEST_SKIP() << kGpsd << " not installed";
+    if (!std::filesystem::exists(test::kGpsdPath)) {
+        if (test::running_in_ci()) {
+            FAIL() << test::kGpsdPath << " missing (scripts/install-deps.sh installs gpsd)";
+        }
+        GTEST_SKIP() << test::kGpsdPath << " not installed";
     }
-    const auto lines = receiver_lines(log);
+    const auto lines = test::receiver_lines(log);
     ASSERT_GT(lines.size(), 100U);
-    GpsdOnPty gpsd;
+    test::GpsdOnPty gpsd;
     ASSERT_TRUE(gpsd.ready());
     ASSERT_TRUE(gpsd.start()) << "gpsd did not listen on port " << gpsd.port();
 
@@ -234,8 +132,8 @@ TEST(GpsdLive, FixesThroughRealGpsdSurviveItsRestart) {
     GpsdOptions o;
     o.host = "127.0.0.1";
     o.port = std::to_string(gpsd.port());
-    o.backoff_min = 100ms;
-    o.backoff_max = 400ms;
+    o.backoff.min = 100ms;
+    o.backoff.max = 400ms;
     GpsdSource src(o, sink, &tap);
     Driver drive(src, gpsd.master(), lines);
 
@@ -293,14 +191,14 @@ TEST(GpsdLive, FixesThroughRealGpsdSurviveItsRestart) {
 }
 
 TEST(GpsdSourceFailure, NoGpsdListeningIsLostOnceThenRetried) {
-    const int port = free_tcp_port();
+    const int port = test::free_tcp_port();
     ASSERT_GT(port, 0);
     Collect sink;
     GpsdOptions o;
     o.host = "127.0.0.1";
     o.port = std::to_string(port);
-    o.backoff_min = 50ms;
-    o.backoff_max = 100ms;
+    o.backoff.min = 50ms;
+    o.backoff.max = 100ms;
     GpsdSource src(o, sink, nullptr);
     hal::MonoTime now = mono_now();
     src.on_wake(now);

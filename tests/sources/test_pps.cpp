@@ -143,8 +143,8 @@ TEST(KernelPpsSource, MissingDeviceIsReportedOnceAndRetriedWithBackoff) {
     Collect sink;
     KernelPpsOptions o;
     o.path = "/dev/pps-seampos-absent";
-    o.backoff_min = std::chrono::milliseconds(100);
-    o.backoff_max = std::chrono::milliseconds(400);
+    o.backoff.min = std::chrono::milliseconds(100);
+    o.backoff.max = std::chrono::milliseconds(400);
     KernelPpsSource src(o, sink, nullptr);
     EXPECT_EQ(src.fd(), -1);
     ASSERT_TRUE(src.wake_at());
@@ -221,10 +221,10 @@ TEST(GpioPpsSource, MissingChipIsReportedWithChipAndLine) {
               std::string::npos)
         << events[0].detail;
     ASSERT_TRUE(src.wake_at());
-    EXPECT_EQ(*src.wake_at() - t0, o.backoff_min);
+    EXPECT_EQ(*src.wake_at() - t0, o.backoff.min);
     src.on_wake(*src.wake_at());
     ASSERT_TRUE(src.wake_at());
-    EXPECT_EQ(*src.wake_at() - (t0 + o.backoff_min), 2 * o.backoff_min) << "backoff doubles";
+    EXPECT_EQ(*src.wake_at() - (t0 + o.backoff.min), 2 * o.backoff.min) << "backoff doubles";
     EXPECT_EQ(sink.events().size(), 1U);
 }
 
