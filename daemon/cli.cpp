@@ -32,16 +32,17 @@ void add_options(CLI::App& app, CliOptions& o, bool& version) {
         ->needs(replay);
     app.add_option("--record", o.record_dir, "Record raw device input into this folder [record.dir]");
     app.add_option("--nmea-tty", o.nmea_tty, "Add an NMEA receiver on PATH[:BAUD] (a [[source]] of driver nmea-tty)");
+    app.add_option("--gpsd", o.gpsd,
+                   "Read a running gpsd at HOST[:PORT] (default port 2947; a [[source]] of driver gpsd)");
     app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off [daemon.log_level]")
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
     app.add_flag("--foreground", o.foreground, "Stay in the foreground (seamposd always does; systemd supervises it)");
     app.add_flag("--version", version, "Print the version and exit");
 }
 
-drivers::DriverSpec tty_spec(const std::string& arg, std::size_t index) {
+drivers::DriverSpec tty_spec(const std::string& arg) {
     drivers::DriverSpec spec;
     spec.driver = "nmea-tty";
-    spec.device = "gnss" + std::to_string(index);
     const std::size_t colon = arg.rfind(':');
     if (colon != std::string::npos && colon + 1 < arg.size() &&
         arg.find_first_not_of("0123456789", colon + 1) == std::string::npos) {
@@ -53,7 +54,47 @@ drivers::DriverSpec tty_spec(const std::string& arg, std::size_t index) {
     return spec;
 }
 
+void add_shortcut_source(Config& c, drivers::DriverSpec spec) {
+    SourceConfig sc;
+    sc.spec = std::move(spec);
+    c.sources.push_back(std::move(sc));
+    assign_default_devices(c.sources);  // names it gnssN after the receivers before it
+}
+
 }  // namespace
+
+drivers::DriverSpec gpsd_spec(const std::string& arg) {
+    drivers::DriverSpec spec;
+    spec.driver = "gpsd";
+    std::string host = arg;
+    std::string port;
+    if (!arg.empty() && arg.front() == '[') {
+        const std::size_t close = arg.find(']');
+        if (close == std::string::npos) throw ConfigError("", 0, "--gpsd", "unclosed '[' in \"" + arg + "\"");
+        host = arg.substr(1, close - 1);
+        if (close + 1 < arg.size()) {
+            if (arg[close + 1] != ':') throw ConfigError("", 0, "--gpsd", "expected ':' after ']' in \"" + arg + "\"");
+            port = arg.substr(close + 2);
+        }
+    } else if (const std::size_t colon = arg.find(':'); colon != std::string::npos) {
+        if (arg.find(':', colon + 1) != std::string::npos) {
+            throw ConfigError("", 0, "--gpsd", "write an IPv6 address as [ADDR]:PORT, not \"" + arg + "\"");
+        }
+        host = arg.substr(0, colon);
+        port = arg.substr(colon + 1);
+    }
+    if (host.empty()) throw ConfigError("", 0, "--gpsd", "no host in \"" + arg + "\" (expected HOST[:PORT])");
+    spec.options["host"] = host;
+    if (!port.empty() || arg.find(':') != std::string::npos) {
+        const bool digits = !port.empty() && port.size() <= 5 &&
+                            port.find_first_not_of("0123456789") == std::string::npos;
+        if (!digits || std::stoi(port) < 1 || std::stoi(port) > 65535) {
+            throw ConfigError("", 0, "--gpsd", "port \"" + port + "\" is not in 1-65535");
+        }
+        spec.options["port"] = port;
+    }
+    return spec;
+}
 
 std::variant<CliOptions, int> parse_cli(int argc, const char* const* argv) {
     CLI::App app{"seamposd: seamless positioning daemon (gpsd JSON protocol)", "seamposd"};
@@ -88,11 +129,8 @@ void apply_cli(Config& c, const CliOptions& o) {
     if (o.fast) c.replay.fast = true;
     if (o.wait_client) c.replay.wait_client = true;
     if (o.record_dir) c.record.dir = *o.record_dir;
-    if (o.nmea_tty) {
-        SourceConfig sc;
-        sc.spec = tty_spec(*o.nmea_tty, c.sources.size());
-        c.sources.push_back(std::move(sc));
-    }
+    if (o.nmea_tty) add_shortcut_source(c, tty_spec(*o.nmea_tty));
+    if (o.gpsd) add_shortcut_source(c, gpsd_spec(*o.gpsd));
 }
 
 Config build_config(const CliOptions& o) {

@@ -22,6 +22,7 @@ struct CliOptions {
     bool wait_client = false;
     std::optional<std::string> record_dir;
     std::optional<std::string> nmea_tty;  // PATH[:BAUD]
+    std::optional<std::string> gpsd;      // HOST[:PORT], a [[source]] of driver gpsd
     std::optional<std::string> log_level;
     bool foreground = false;
 };
@@ -36,5 +37,9 @@ Config build_config(const CliOptions& options);
 
 // The command-line part alone (exposed for tests).
 void apply_cli(Config& config, const CliOptions& options);
+
+// "HOST[:PORT]" (IPv6 as "[ADDR]:PORT") as the gpsd driver's host and port
+// options. Throws ConfigError (key "--gpsd") for an empty host or a bad port.
+drivers::DriverSpec gpsd_spec(const std::string& arg);
 
 }  // namespace seampos::daemon

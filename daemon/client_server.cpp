@@ -222,10 +222,11 @@ void ClientServer::update_interest(Client& c) {
     }
 }
 
-void ClientServer::broadcast_tpv(const std::string& device, const std::string& line) {
+void ClientServer::broadcast(const std::string& device, const std::string& line, Audience audience) {
     const hal::MonoTime now = monotonic_now();
     for (auto& [fd, c] : clients_) {
         if (!c->watch.enable || !c->watch.json || c->close_when_flushed) continue;
+        if (audience == Audience::Pps && !c->watch.pps) continue;
         if (c->watch.device && *c->watch.device != device) continue;
         enqueue(*c, line, now);
         if (!c->dropped) update_interest(*c);

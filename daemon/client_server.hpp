@@ -47,8 +47,16 @@ public:
     std::vector<std::string> listener_descriptions() const;
     void set_limits(const ClientLimits& limits) { limits_ = limits; }
 
-    // Queues an encoded TPV line to every client watching `device` in JSON.
-    void broadcast_tpv(const std::string& device, const std::string& line);
+    // Which watchers a broadcast line is for.
+    enum class Audience : std::uint8_t {
+        Json,  // every JSON watcher of the device (TPV, CLOCK)
+        Pps,   // JSON watchers that also asked "pps":true (TOFF, PPS), as gpsd does
+    };
+    // Queues an encoded line to every client watching `device` that is in the audience.
+    void broadcast(const std::string& device, const std::string& line, Audience audience);
+    void broadcast_tpv(const std::string& device, const std::string& line) {
+        broadcast(device, line, Audience::Json);
+    }
     // Drops clients that made no write progress within the stall timeout.
     void check_stalls(hal::MonoTime now);
 

@@ -156,6 +156,38 @@ void read_engine(TableReader r, engine::EngineConfig& e, const std::string& file
     r.finish();
 }
 
+// [time]: the clock mapper's settings a user knows about their receiver
+// (docs/configuration.md). Latencies are in ms because that is how receivers
+// document them; the mapper keeps ns.
+void read_time(TableReader r, engine::ClockMapperConfig& t) {
+    if (const auto* n = r.take("labelling")) {
+        const std::string v = n->is_string() ? n->as_string()->get() : std::string();
+        if (v == "nmea_after_edge") {
+            t.labelling = engine::PpsLabelling::NmeaNamesPrecedingEdge;
+        } else if (v == "nmea_before_edge") {
+            t.labelling = engine::PpsLabelling::NmeaNamesFollowingEdge;
+        } else {
+            r.fail(*n, "labelling", "expected \"nmea_after_edge\" or \"nmea_before_edge\"");
+        }
+    }
+    r.number("pps_sigma_ns", t.pps_sigma_ns, 0.1, 1e8);
+    double mean_ms = static_cast<double>(t.nmea_latency_mean_ns) * 1e-6;
+    r.number("nmea_latency_mean_ms", mean_ms, -1000.0, 1000.0);
+    t.nmea_latency_mean_ns = std::llround(mean_ms * 1e6);
+    double bias_ms = t.nmea_latency_bias_sigma_ns * 1e-6;
+    r.number("nmea_latency_bias_sigma_ms", bias_ms, 0.0, 1000.0);
+    t.nmea_latency_bias_sigma_ns = bias_ms * 1e6;
+    double jitter_ms = t.nmea_latency_jitter_sigma_ns * 1e-6;
+    r.number("nmea_latency_jitter_sigma_ms", jitter_ms, 0.01, 1000.0);
+    t.nmea_latency_jitter_sigma_ns = jitter_ms * 1e6;
+    double gate_sigma = std::sqrt(t.gate_chi2);
+    r.number("gate_sigma", gate_sigma, 2.0, 100.0);
+    t.gate_chi2 = gate_sigma * gate_sigma;
+    r.number("oscillator_h0", t.noise.h0, 1e-30, 1e-10);
+    r.number("oscillator_h_m2", t.noise.h_m2, 1e-35, 1e-10);
+    r.finish();
+}
+
 std::string option_text(const toml::node& n) {
     if (n.is_string()) return n.as_string()->get();
     if (n.is_integer()) return std::to_string(n.as_integer()->get());
@@ -178,7 +210,10 @@ SourceConfig read_source(const toml::table& t, std::size_t index, const std::str
     const drivers::DriverEntry* entry = drivers::find_driver(sc.spec.driver);
     if (entry == nullptr) r.fail(*driver, "driver", "unknown driver '" + sc.spec.driver + "'");
     r.str("device", sc.spec.device);
-    if (sc.spec.device.empty()) sc.spec.device = "gnss" + std::to_string(index);
+    if (const auto* d = t.get("device"); d != nullptr && sc.spec.device.empty()) {
+        r.fail(*d, "device", "must not be empty");
+    }
+    sc.device_given = !sc.spec.device.empty();
     for (auto&& [k, v] : t) {
         const std::string key(k.str());
         if (key == "driver" || key == "device") continue;
@@ -202,6 +237,8 @@ void read_sources(const toml::node& n, std::vector<SourceConfig>& out, const std
     for (std::size_t i = 0; i < arr->size(); ++i) {
         out.push_back(read_source(*arr->get(i)->as_table(), i, file));
     }
+    assign_default_devices(out);
+    check_device_ids(out, file);
 }
 
 void read_replay(TableReader r, ReplaySettings& s) {
@@ -220,6 +257,46 @@ void read_record(TableReader r, RecordSettings& s) {
 }
 
 }  // namespace
+
+bool is_pps_driver(std::string_view driver) { return driver.rfind("pps-", 0) == 0; }
+
+// Receivers are gnss0, gnss1, ... in order; a PPS source belongs to a receiver,
+// so by default it names the first one, which is how its edges meet that
+// receiver's NMEA times in the same clock mapper.
+void assign_default_devices(std::vector<SourceConfig>& sources) {
+    std::size_t receivers = 0;
+    std::string first_receiver;
+    for (auto& sc : sources) {
+        if (is_pps_driver(sc.spec.driver)) continue;
+        if (!sc.device_given) sc.spec.device = "gnss" + std::to_string(receivers);
+        if (first_receiver.empty()) first_receiver = sc.spec.device;
+        ++receivers;
+    }
+    for (auto& sc : sources) {
+        if (is_pps_driver(sc.spec.driver) && !sc.device_given) {
+            sc.spec.device = first_receiver.empty() ? "gnss0" : first_receiver;
+        }
+    }
+}
+
+void check_device_ids(const std::vector<SourceConfig>& sources, const std::string& file) {
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+        for (std::size_t j = 0; j < i; ++j) {
+            const auto& a = sources[i];
+            const auto& b = sources[j];
+            if (a.spec.device != b.spec.device ||
+                is_pps_driver(a.spec.driver) != is_pps_driver(b.spec.driver)) {
+                continue;
+            }
+            const std::string where = b.line > 0 ? " at line " + std::to_string(b.line) : std::string(" (command line)");
+            throw ConfigError(a.line > 0 ? file : std::string(), a.line, "source[" + std::to_string(i) + "].device",
+                              "device \"" + a.spec.device + "\" is already used by the " + b.spec.driver +
+                                  " source" + where +
+                                  (is_pps_driver(a.spec.driver) ? " (a device has at most one PPS source)"
+                                                                : " (only a PPS source may share a receiver's device id)"));
+        }
+    }
+}
 
 ConfigError::ConfigError(std::string file_, std::uint32_t line_, std::string key_,
                          const std::string& why)
@@ -248,6 +325,7 @@ Config parse_config(std::string_view text, const std::string& file) {
     if (const auto* t = top.subtable("daemon")) read_daemon(TableReader(*t, "daemon", file), c.daemon);
     if (const auto* t = top.subtable("engine")) read_engine(TableReader(*t, "engine", file), c.engine, file);
     if (const auto* n = top.take("source")) read_sources(*n, c.sources, file);
+    if (const auto* t = top.subtable("time")) read_time(TableReader(*t, "time", file), c.engine.time);
     if (const auto* t = top.subtable("replay")) read_replay(TableReader(*t, "replay", file), c.replay);
     if (const auto* t = top.subtable("record")) read_record(TableReader(*t, "record", file), c.record);
     top.finish();
@@ -275,6 +353,7 @@ void validate(const Config& c) {
     if (!(c.replay.rate > 0.0) || !std::isfinite(c.replay.rate)) {
         throw ConfigError(file, 0, "replay.rate", "must be a positive number");
     }
+    check_device_ids(c.sources, file);
     if (c.replay.wait_client && c.replay.dir.empty()) {
         throw ConfigError(file, 0, "replay.wait_client", "needs a replay (--replay DIR)");
     }

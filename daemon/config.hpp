@@ -46,6 +46,7 @@ struct RecordSettings {
 // the driver rejects when it opens the device is still reported by line.
 struct SourceConfig {
     drivers::DriverSpec spec;
+    bool device_given = false;  // `device` was written (else assign_default_devices names it)
     std::uint32_t line = 0;
     std::map<std::string, std::uint32_t> key_lines;
 };
@@ -74,6 +75,14 @@ Config load_config(const std::filesystem::path& file);
 // Validates the cross-field rules that hold whatever the source of the values
 // (file or command line): levels, modes, rates. Throws ConfigError with line 0.
 void validate(const Config& config);
+
+// pps-kernel, pps-gpio: sources whose edges join a receiver's device id.
+bool is_pps_driver(std::string_view driver);
+// Names the sources without an explicit device: receivers gnss0, gnss1, ... in
+// order; PPS sources the first receiver's device (gnss0 when there is none).
+void assign_default_devices(std::vector<SourceConfig>& sources);
+// Two receivers, or two PPS sources, with one device id: ConfigError at the second.
+void check_device_ids(const std::vector<SourceConfig>& sources, const std::string& file);
 
 // "trace" ... "off", as spdlog names them; false for anything else.
 bool is_log_level(std::string_view level);

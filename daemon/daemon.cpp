@@ -42,6 +42,22 @@ bool same_gnss_model(const engine::GnssErrorModel& a, const engine::GnssErrorMod
            a.default_hdop == b.default_hdop && a.vdop_over_hdop == b.vdop_over_hdop;
 }
 
+// The [time] keys a user can set (config.cpp); the rest of ClockMapperConfig is fixed.
+bool same_time_model(const engine::ClockMapperConfig& a, const engine::ClockMapperConfig& b) {
+    return a.labelling == b.labelling && a.pps_sigma_ns == b.pps_sigma_ns &&
+           a.nmea_latency_mean_ns == b.nmea_latency_mean_ns &&
+           a.nmea_latency_bias_sigma_ns == b.nmea_latency_bias_sigma_ns &&
+           a.nmea_latency_jitter_sigma_ns == b.nmea_latency_jitter_sigma_ns &&
+           a.gate_chi2 == b.gate_chi2 && a.noise.h0 == b.noise.h0 && a.noise.h_m2 == b.noise.h_m2;
+}
+
+// An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).
+bool edge_accepted(const engine::ClockCounters& before, const engine::ClockCounters& after) {
+    return after.edges_doubled == before.edges_doubled &&
+           after.edges_out_of_order == before.edges_out_of_order &&
+           after.rejected == before.rejected && after.gated == before.gated;
+}
+
 }  // namespace
 
 Daemon::Daemon(Config config, ConfigReloader reload)
@@ -226,12 +242,14 @@ void Daemon::reload() {
                              (!next.engine.origin || (next.engine.origin->lat_deg == config_.engine.origin->lat_deg &&
                                                       next.engine.origin->lon_deg == config_.engine.origin->lon_deg &&
                                                       next.engine.origin->h_m == config_.engine.origin->h_m));
-    if (!same_origin || !same_gnss_model(next.engine.gnss, config_.engine.gnss)) {
+    if (!same_origin || !same_gnss_model(next.engine.gnss, config_.engine.gnss) ||
+        !same_time_model(next.engine.time, config_.engine.time)) {
         engine::EngineConfig ec = next.engine;
         // Keep the local frame a running engine anchored itself, so ENU does not jump.
         if (!ec.origin && engine_->frame()) ec.origin = engine_->frame()->origin();
         engine_ = std::make_unique<engine::Engine>(ec);
-        spdlog::info("SIGHUP: engine rebuilt (uere_m {})", ec.gnss.uere_m);
+        // The clock mappers restart too: they re-converge within a few PPS edges.
+        spdlog::info("SIGHUP: engine rebuilt (uere_m {}); clock mappings restart", ec.gnss.uere_m);
     }
     if (next.daemon.socket != config_.daemon.socket || next.daemon.tcp != config_.daemon.tcp ||
         next.sources.size() != config_.sources.size() || next.replay.dir != config_.replay.dir ||
@@ -287,11 +305,62 @@ void Daemon::on_measurement(const hal::Measurement& m) {
     if (const auto* g = std::get_if<hal::GnssFix>(&m); g != nullptr && !devices_.count(g->device)) {
         add_device(g->device, "nmea");
     }
+    if (const auto* edge = std::get_if<hal::PpsEdge>(&m)) {
+        const engine::ClockMapper* mapper = engine_->clock(edge->device);
+        const engine::ClockCounters before = mapper != nullptr ? mapper->counters() : engine::ClockCounters{};
+        engine_->on_measurement(m);
+        publish_pps(*edge, before);
+        return;
+    }
     const std::optional<engine::Fix> fix = engine_->on_measurement(m);
-    if (!fix) return;
-    ++counters_["fixes_published"];
-    server_.broadcast_tpv(fix->device, protocol::encode_tpv(*fix));
-    latest_.insert_or_assign(fix->device, *fix);
+    if (const auto* g = std::get_if<hal::GnssFix>(&m)) publish_epoch(*g, fix);
+}
+
+// gpsd's PPS: the UTC second the edge marks, with the edge's device time. Only
+// once the mapper has labelled edges (PPS quality); an NMEA-quality guess of
+// the second would be a claim to nanoseconds that the mapping does not have.
+void Daemon::publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& before) {
+    const engine::ClockMapper* mapper = engine_->clock(edge.device);
+    if (mapper == nullptr || !edge_accepted(before, mapper->counters())) return;
+    const auto mapping = mapper->mapping();
+    if (!mapping || mapping->quality != engine::TimeQuality::Pps) return;
+    const std::int64_t utc_ns = hal::to_ns(mapping->to_utc(edge.t_assert));
+    const std::int64_t label_s = (utc_ns + hal::kNsPerSecond / 2) / hal::kNsPerSecond;
+    const protocol::TimePair pps{edge.device, hal::utc_from_ns(label_s * hal::kNsPerSecond), edge.t_assert,
+                                 protocol::ntp_precision(mapper->config().pps_sigma_ns * 1e-9)};
+    ++counters_["pps_published"];
+    server_.broadcast(edge.device, protocol::encode_pps(pps), ClientServer::Audience::Pps);
+}
+
+// One receiver epoch: its TPV (with "ept" once the clock is mapped), gpsd's
+// TOFF (the NMEA time and when it arrived), and the device's CLOCK state.
+void Daemon::publish_epoch(const hal::GnssFix& g, const std::optional<engine::Fix>& fix) {
+    const auto mapping = engine_->clock_mapping(g.device);
+    if (fix) {
+        std::optional<double> ept_s;
+        if (mapping) ept_s = protocol::ept_seconds(*mapping, fix->t_mono);
+        ++counters_["fixes_published"];
+        server_.broadcast_tpv(fix->device, protocol::encode_tpv(*fix, ept_s));
+        latest_.insert_or_assign(fix->device, protocol::PublishedFix{*fix, ept_s});
+    }
+    if (g.t_utc) {
+        const engine::ClockMapper* mapper = engine_->clock(g.device);
+        const double jitter_s = mapper != nullptr ? mapper->config().nmea_latency_jitter_sigma_ns * 1e-9 : 0.0;
+        const protocol::TimePair toff{g.device, *g.t_utc, g.t_rx, protocol::ntp_precision(jitter_s)};
+        server_.broadcast(g.device, protocol::encode_toff(toff), ClientServer::Audience::Pps);
+    }
+    if (mapping) {
+        ++counters_["clock_published"];
+        server_.broadcast(g.device, protocol::encode_clock(g.device, *mapping), ClientServer::Audience::Json);
+    }
+}
+
+std::vector<protocol::ClockStatus> Daemon::clock_statuses() const {
+    std::vector<protocol::ClockStatus> out;
+    for (const auto& [device, mapper] : engine_->clocks()) {
+        out.push_back({device, mapper.mapping(), mapper.counters()});
+    }
+    return out;
 }
 
 void Daemon::add_device(const std::string& id, const std::string& driver) {
@@ -305,9 +374,9 @@ std::vector<protocol::DeviceInfo> Daemon::devices() {
 }
 
 std::string Daemon::poll_response() {
-    std::vector<engine::Fix> latest;
+    std::vector<protocol::PublishedFix> latest;
     for (const auto& [id, f] : latest_) latest.push_back(f);
-    return protocol::encode_poll(realtime_now(), latest, devices_.size());
+    return protocol::encode_poll(realtime_now(), latest, clock_statuses(), devices_.size());
 }
 
 std::string Daemon::status_response() {
@@ -325,7 +394,9 @@ std::string Daemon::status_response() {
     }
     const auto& e = engine_->counters();
     s.engine = {{"measurements", e.measurements}, {"fixes", e.fixes},
-                {"gnss_without_position", e.gnss_without_position}};
+                {"gnss_without_position", e.gnss_without_position},
+                {"gnss_without_time", e.gnss_without_time}};
+    s.clocks = clock_statuses();
     for (const auto& [k, v] : counters_) s.engine.emplace_back(k, v);
     s.clients = server_.counters();
     s.listeners = server_.listener_descriptions();

@@ -62,6 +62,9 @@ private:
     bool should_exit(hal::MonoTime now);
     void shutdown();
     void add_device(const std::string& id, const std::string& driver);
+    void publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& before);
+    void publish_epoch(const hal::GnssFix& g, const std::optional<engine::Fix>& fix);
+    std::vector<protocol::ClockStatus> clock_statuses() const;
     std::string status_line() const;
 
     Config config_;
@@ -77,7 +80,7 @@ private:
     drivers::replay::ReplaySource* replay_ = nullptr;  // owned by sources_
     ClientServer server_;
     std::map<std::string, protocol::DeviceInfo> devices_;
-    std::map<std::string, engine::Fix> latest_;
+    std::map<std::string, protocol::PublishedFix> latest_;
     std::map<std::string, std::uint64_t> counters_;
     hal::MonoTime started_{};
     hal::MonoTime last_flush_{};

@@ -3,6 +3,7 @@
 // docs/socket-api.md for every field.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -30,13 +31,14 @@ void put_finite(ojson& j, const char* key, double v) {
     if (std::isfinite(v)) j[key] = v;
 }
 
-ojson tpv_object(const engine::Fix& fix) {
+ojson tpv_object(const engine::Fix& fix, std::optional<double> ept_s) {
     ojson j;
     j["class"] = "TPV";
     j["device"] = fix.device;
     j["mode"] = static_cast<int>(fix.mode);
     if (fix.status) j["status"] = *fix.status;
     if (fix.t_utc) j["time"] = format_utc(*fix.t_utc);
+    put_if(j, "ept", ept_s);
     const bool has_position = fix.mode == hal::FixMode::Fix2D || fix.mode == hal::FixMode::Fix3D;
     if (has_position) {
         put_finite(j, "lat", fix.lat_deg);
@@ -69,6 +71,57 @@ ojson tpv_object(const engine::Fix& fix) {
         j["cov_enu_m2"] = std::move(cov);
     }
     return j;
+}
+
+// Splits ns since the epoch into gpsd's (sec, nsec) with 0 <= nsec < 1e9.
+void put_sec_nsec(ojson& j, const char* sec_key, const char* nsec_key, std::int64_t ns) {
+    std::int64_t sec = ns / hal::kNsPerSecond;
+    std::int64_t nsec = ns % hal::kNsPerSecond;
+    if (nsec < 0) {
+        nsec += hal::kNsPerSecond;
+        --sec;
+    }
+    j[sec_key] = sec;
+    j[nsec_key] = nsec;
+}
+
+ojson time_pair_object(const char* cls, const TimePair& p) {
+    ojson j;
+    j["class"] = cls;
+    j["device"] = p.device;
+    put_sec_nsec(j, "real_sec", "real_nsec", hal::to_ns(p.real));
+    put_sec_nsec(j, "clock_sec", "clock_nsec", hal::to_ns(p.clock));
+    j["precision"] = p.precision;
+    return j;
+}
+
+ojson clock_object(const std::string& device, const engine::ClockMapping& m) {
+    ojson j;
+    j["class"] = "CLOCK";
+    j["device"] = device;
+    j["quality"] = engine::to_string(m.quality);
+    j["offset_ns"] = m.offset_ns;
+    put_finite(j, "frac_ns", m.frac_ns);
+    put_finite(j, "rate_ppb", m.rate_ppb);
+    put_finite(j, "sigma_ns", m.sigma_ns);
+    put_finite(j, "sigma_rate_ppb", m.sigma_rate_ppb);
+    j["t_ref_mono_ns"] = hal::to_ns(m.t_ref);
+    j["t_ref_utc"] = format_utc(m.to_utc(m.t_ref));
+    return j;
+}
+
+ojson clock_counters_object(const engine::ClockCounters& c) {
+    return ojson{{"edges", c.edges},
+                 {"edges_doubled", c.edges_doubled},
+                 {"edges_missing", c.edges_missing},
+                 {"edges_out_of_order", c.edges_out_of_order},
+                 {"edges_unlabelled", c.edges_unlabelled},
+                 {"nmea", c.nmea},
+                 {"rejected", c.rejected},
+                 {"gated", c.gated},
+                 {"labels_inconsistent", c.labels_inconsistent},
+                 {"steps", c.steps},
+                 {"unlocks", c.unlocks}};
 }
 
 ojson counters_object(const std::vector<std::pair<std::string, std::uint64_t>>& counters) {
@@ -141,20 +194,52 @@ std::string encode_watch(const WatchState& s) {
     return line(j);
 }
 
-std::string encode_tpv(const engine::Fix& fix) { return line(tpv_object(fix)); }
+std::string encode_tpv(const engine::Fix& fix, std::optional<double> ept_s) {
+    return line(tpv_object(fix, ept_s));
+}
 
-std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<engine::Fix>& latest,
-                        std::size_t active_devices) {
+std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<PublishedFix>& latest,
+                        const std::vector<ClockStatus>& clocks, std::size_t active_devices) {
     ojson j;
     j["class"] = "POLL";
     if (now) j["time"] = format_utc(*now);
     j["active"] = active_devices;
     ojson tpv = ojson::array();
-    for (const auto& f : latest) tpv.push_back(tpv_object(f));
+    for (const auto& f : latest) tpv.push_back(tpv_object(f.fix, f.ept_s));
     j["tpv"] = std::move(tpv);
     j["gst"] = ojson::array();
     j["sky"] = ojson::array();
+    ojson clock = ojson::array();
+    for (const auto& c : clocks) {
+        if (c.mapping) clock.push_back(clock_object(c.device, *c.mapping));
+    }
+    j["clock"] = std::move(clock);
     return line(j);
+}
+
+std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<engine::Fix>& latest,
+                        std::size_t active_devices) {
+    std::vector<PublishedFix> published;
+    for (const auto& f : latest) published.push_back({f, std::nullopt});
+    return encode_poll(now, published, {}, active_devices);
+}
+
+std::string encode_toff(const TimePair& toff) { return line(time_pair_object("TOFF", toff)); }
+std::string encode_pps(const TimePair& pps) { return line(time_pair_object("PPS", pps)); }
+
+std::string encode_clock(const std::string& device, const engine::ClockMapping& mapping) {
+    return line(clock_object(device, mapping));
+}
+
+int ntp_precision(double sigma_s) {
+    if (!std::isfinite(sigma_s) || sigma_s <= 0.0) return -30;
+    const double p = std::ceil(std::log2(sigma_s));
+    return static_cast<int>(std::clamp(p, -30.0, 0.0));
+}
+
+double ept_seconds(const engine::ClockMapping& mapping, hal::MonoTime t) {
+    constexpr double kTwoSided95 = 1.959963984540054;
+    return kTwoSided95 * mapping.sigma_at_ns(t) * 1e-9;
 }
 
 std::string encode_status(const StatusSnapshot& s) {
@@ -168,6 +253,19 @@ std::string encode_status(const StatusSnapshot& s) {
         sources.push_back(std::move(o));
     }
     ojson j;
+    ojson clocks = ojson::array();
+    for (const auto& c : s.clocks) {
+        ojson o;
+        if (c.mapping) {
+            o = clock_object(c.device, *c.mapping);
+            o.erase("class");
+        } else {
+            o["device"] = c.device;
+            o["quality"] = "none";
+        }
+        o["counters"] = clock_counters_object(c.counters);
+        clocks.push_back(std::move(o));
+    }
     j["class"] = "STATUS";
     j["release"] = kRelease;
     j["uptime_s"] = s.uptime_s;
@@ -179,6 +277,7 @@ std::string encode_status(const StatusSnapshot& s) {
                     {"dropped_garbage", s.clients.dropped_garbage},
                     {"bad_requests", s.clients.bad_requests}};
     j["listeners"] = s.listeners;
+    j["clocks"] = std::move(clocks);
     return line(j);
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/fix.hpp"
+#include "engine/time.hpp"
 #include "hal/source.hpp"
 #include "hal/time.hpp"
 
@@ -116,8 +117,33 @@ struct ClientCounters {
     std::uint64_t bad_requests = 0;
 };
 
+// One device's clock mapping (engine/time), as CLOCK and STATUS publish it.
+struct ClockStatus {
+    std::string device;
+    std::optional<engine::ClockMapping> mapping;  // empty: no mapping yet
+    engine::ClockCounters counters;
+};
+
+// A fix as published, with what the daemon knows beside the engine's Fix.
+struct PublishedFix {
+    engine::Fix fix;
+    std::optional<double> ept_s;  // TPV "ept": 95% time error, seconds
+};
+
+// gpsd's TOFF and PPS objects share this layout: a UTC time ("real") paired
+// with the device clock's reading at the same instant ("clock"). seampos's
+// clock is the device's CLOCK_MONOTONIC (what the engine maps), not
+// CLOCK_REALTIME as in gpsd: see docs/socket-api.md.
+struct TimePair {
+    std::string device;
+    hal::UtcTime real;
+    hal::MonoTime clock;
+    int precision = 0;  // NTP precision: log2 of the 1-sigma uncertainty in seconds
+};
+
 struct StatusSnapshot {
     double uptime_s = 0.0;
+    std::vector<ClockStatus> clocks;
     std::vector<SourceStatus> sources;
     std::vector<std::pair<std::string, std::uint64_t>> engine;
     ClientCounters clients;
@@ -128,10 +154,23 @@ struct StatusSnapshot {
 std::string encode_version();
 std::string encode_devices(const std::vector<DeviceInfo>& devices);
 std::string encode_watch(const WatchState& state);
-std::string encode_tpv(const engine::Fix& fix);
-// POLL with the latest fix per device (gpsd's layout: "tpv", "gst", "sky" arrays).
+std::string encode_tpv(const engine::Fix& fix, std::optional<double> ept_s = std::nullopt);
+// POLL with the latest fix per device (gpsd's layout: "tpv", "gst", "sky" arrays)
+// and seampos's "clock" array: the CLOCK object of every mapped device.
+std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<PublishedFix>& latest,
+                        const std::vector<ClockStatus>& clocks, std::size_t active_devices);
 std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<engine::Fix>& latest,
                         std::size_t active_devices);
+std::string encode_toff(const TimePair& toff);  // NMEA time of an epoch / its receive time
+std::string encode_pps(const TimePair& pps);    // a PPS edge's UTC second / its assert time
+// CLOCK (seampos): the mapping of the device's monotonic clock to UTC.
+std::string encode_clock(const std::string& device, const engine::ClockMapping& mapping);
+
+// NTP precision (gpsd's TOFF/PPS "precision") of a 1-sigma uncertainty:
+// ceil(log2(sigma_s)), clamped to [-30, 0]; -30 for zero or non-finite input.
+int ntp_precision(double sigma_s);
+// TPV "ept" of a mapping at a device time: 95% (1.96 sigma) in seconds.
+double ept_seconds(const engine::ClockMapping& mapping, hal::MonoTime t);
 std::string encode_status(const StatusSnapshot& status);
 std::string encode_error(std::string_view message);
 

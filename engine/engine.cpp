@@ -27,14 +27,40 @@ std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
             using T = std::decay_t<decltype(meas)>;
             if constexpr (std::is_same_v<T, hal::GnssFix>) {
                 return on_gnss(meas);
+            } else if constexpr (std::is_same_v<T, hal::PpsEdge>) {
+                clock_of(meas.device).on_pps(meas);
+                return std::nullopt;
             } else {
-                return std::nullopt;  // sky, PPS and source events feed later modules
+                return std::nullopt;  // sky and source events feed later modules
             }
         },
         m);
 }
 
+ClockMapper& Engine::clock_of(const std::string& device) {
+    auto it = clocks_.find(device);
+    if (it == clocks_.end()) it = clocks_.emplace(device, ClockMapper(config_.time)).first;
+    return it->second;
+}
+
+const ClockMapper* Engine::clock(const std::string& device) const {
+    const auto it = clocks_.find(device);
+    return it == clocks_.end() ? nullptr : &it->second;
+}
+
+std::optional<ClockMapping> Engine::clock_mapping(const std::string& device) const {
+    const ClockMapper* m = clock(device);
+    return m != nullptr ? m->mapping() : std::nullopt;
+}
+
 std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
+    // The epoch's time feeds the clock whether or not it has a position: a
+    // receiver without a fix still labels its PPS edges.
+    if (g.t_utc) {
+        clock_of(g.device).on_gnss_time(g.t_rx, *g.t_utc);
+    } else {
+        ++counters_.gnss_without_time;
+    }
     if (!frame_) {
         // The first usable fix anchors the local frame (DESIGN: "or the first good fix").
         if (auto origin = geodetic_of(g)) frame_.emplace(*origin);

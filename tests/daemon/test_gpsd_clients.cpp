@@ -42,18 +42,23 @@ TEST(GpsdClients, GpspipeReadsTpv) {
     std::optional<DaemonProcess> d;
     const int port = start(tmp, d, rec);
     ASSERT_GT(port, 0) << d->log();
-    const std::string out = run("timeout 20 /usr/bin/gpspipe -w -n 12 127.0.0.1:" + std::to_string(port));
+    const std::string out = run("timeout 20 /usr/bin/gpspipe -w -n 20 127.0.0.1:" + std::to_string(port));
     std::size_t tpv = 0;
+    std::size_t clock = 0;
     std::istringstream lines(out);
     for (std::string line; std::getline(lines, line);) {
         const auto j = nlohmann::json::parse(line, nullptr, false);
+        if (!j.is_discarded() && j.value("class", "") == "CLOCK") ++clock;
         if (j.is_discarded() || j.value("class", "") != "TPV") continue;
         ++tpv;
         EXPECT_NEAR(j["lat"].get<double>(), rec.lat0_deg, 0.01);
         EXPECT_NEAR(j["lon"].get<double>(), rec.lon0_deg, 0.01);
         EXPECT_TRUE(rec.truth_by_time.count(j["time"].get<std::string>())) << line;
     }
-    EXPECT_GE(tpv, 8u) << out;  // 12 lines: VERSION, DEVICES, WATCH, then TPVs
+    // 20 lines: VERSION, DEVICES, WATCH, then per epoch a TPV and (once the
+    // device clock is mapped from the NMEA times) a CLOCK.
+    EXPECT_GE(tpv, 8u) << out;
+    EXPECT_GE(clock, 6u) << out;
     EXPECT_EQ(d->wait(15s), 0) << d->log();
 }
 
