@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -169,20 +168,11 @@ std::string option_or(const DriverSpec& spec, const std::string& key, std::strin
     return it == spec.options.end() ? std::move(fallback) : it->second;
 }
 
-void check_gpsd_keys(const DriverSpec& spec) {
-    for (const auto& [key, value] : spec.options) {
-        if (std::find(kGpsdOptionKeys.begin(), kGpsdOptionKeys.end(), key) == kGpsdOptionKeys.end()) {
-            throw DriverOptionError(key, "driver gpsd: unknown option \"" + key +
-                                             "\" (accepted: host, port, ep_errors)");
-        }
-    }
-}
-
 }  // namespace
 
 std::unique_ptr<hal::Source> make_gpsd_source(const DriverSpec& spec, hal::MeasurementSink& sink,
                                               hal::RawTap* tap) {
-    check_gpsd_keys(spec);
+    // Unknown keys are refused by drivers::make_source against kGpsdOptionKeys.
     GpsdOptions o;
     o.host = option_or(spec, "host", o.host);
     if (o.host.empty()) throw DriverOptionError("host", "driver gpsd: \"host\" is empty");

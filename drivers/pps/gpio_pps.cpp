@@ -128,12 +128,7 @@ const std::array<std::string_view, 2> kGpioPpsOptionKeys{"chip", "line"};
 
 std::unique_ptr<hal::Source> make_gpio_pps_source(const DriverSpec& spec,
                                                   hal::MeasurementSink& sink, hal::RawTap* tap) {
-    for (const auto& [key, value] : spec.options) {
-        if (key != "chip" && key != "line") {
-            throw DriverOptionError(key, "driver pps-gpio: unknown option \"" + key +
-                                             "\" (accepted: chip, line)");
-        }
-    }
+    // Unknown keys are refused by drivers::make_source against kGpioPpsOptionKeys.
     GpioPpsOptions o;
     auto chip = spec.options.find("chip");
     if (chip == spec.options.end() || chip->second.empty()) {

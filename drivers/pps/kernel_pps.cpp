@@ -219,12 +219,7 @@ const std::array<std::string_view, 1> kKernelPpsOptionKeys{"path"};
 std::unique_ptr<hal::Source> make_kernel_pps_source(const DriverSpec& spec,
                                                     hal::MeasurementSink& sink, hal::RawTap* tap) {
     KernelPpsOptions o;
-    for (const auto& [key, value] : spec.options) {
-        if (key != "path") {
-            throw DriverOptionError(key, "driver pps-kernel: unknown option \"" + key +
-                                             "\" (accepted: path)");
-        }
-    }
+    // Unknown keys are refused by drivers::make_source against kKernelPpsOptionKeys.
     auto path = spec.options.find("path");
     if (path == spec.options.end() || path->second.empty()) {
         throw DriverOptionError("path", "driver pps-kernel: \"path\" is required (e.g. /dev/pps0)");

@@ -217,17 +217,17 @@ TEST(GpsdSourceFactory, ValidatesOptions) {
     Collect sink;
     drivers::DriverSpec spec{"gpsd", "gnss1", {{"port", "70000"}}};
     try {
-        (void)drivers::gnss::make_gpsd_source(spec, sink, nullptr);
+        (void)drivers::make_source(spec, sink, nullptr);
         FAIL();
     } catch (const drivers::DriverOptionError& e) {
         EXPECT_EQ(e.key, "port");
     }
     spec.options = {{"ep_errors", "yes"}};
-    EXPECT_THROW((void)drivers::gnss::make_gpsd_source(spec, sink, nullptr), drivers::DriverOptionError);
+    EXPECT_THROW((void)drivers::make_source(spec, sink, nullptr), drivers::DriverOptionError);
     spec.options = {{"path", "/dev/ttyACM0"}};
-    EXPECT_THROW((void)drivers::gnss::make_gpsd_source(spec, sink, nullptr), drivers::DriverOptionError);
+    EXPECT_THROW((void)drivers::make_source(spec, sink, nullptr), drivers::DriverOptionError);
     spec.options = {{"host", "localhost"}, {"port", "2947"}, {"ep_errors", "true"}};
-    EXPECT_EQ(drivers::gnss::make_gpsd_source(spec, sink, nullptr)->name(), "gpsd:gnss1");
+    EXPECT_EQ(drivers::make_source(spec, sink, nullptr)->name(), "gpsd:gnss1");
     EXPECT_EQ(drivers::gnss::kGpsdOptionKeys.size(), 3U);
 }
 

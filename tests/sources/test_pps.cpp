@@ -188,20 +188,20 @@ TEST(KernelPpsSource, FactoryValidatesOptions) {
     Collect sink;
     drivers::DriverSpec spec{"pps-kernel", "pps1", {}};
     try {
-        (void)make_kernel_pps_source(spec, sink, nullptr);
+        (void)drivers::make_source(spec, sink, nullptr);
         FAIL() << "path is required";
     } catch (const drivers::DriverOptionError& e) {
         EXPECT_EQ(e.key, "path");
     }
     spec.options = {{"path", "/dev/pps0"}, {"baud", "9600"}};
     try {
-        (void)make_kernel_pps_source(spec, sink, nullptr);
+        (void)drivers::make_source(spec, sink, nullptr);
         FAIL() << "baud is not a pps-kernel option";
     } catch (const drivers::DriverOptionError& e) {
         EXPECT_EQ(e.key, "baud");
     }
     spec.options = {{"path", "/dev/pps0"}};
-    const auto src = make_kernel_pps_source(spec, sink, nullptr);
+    const auto src = drivers::make_source(spec, sink, nullptr);
     EXPECT_EQ(src->name(), "pps-kernel:pps1");
 }
 
@@ -231,18 +231,18 @@ TEST(GpioPpsSource, MissingChipIsReportedWithChipAndLine) {
 TEST(GpioPpsSource, FactoryValidatesOptions) {
     Collect sink;
     drivers::DriverSpec spec{"pps-gpio", "pps0", {{"chip", "gpiochip0"}}};
-    EXPECT_THROW((void)make_gpio_pps_source(spec, sink, nullptr), drivers::DriverOptionError);
+    EXPECT_THROW((void)drivers::make_source(spec, sink, nullptr), drivers::DriverOptionError);
     for (const char* bad : {"", "x", "-1", "18a"}) {
         spec.options["line"] = bad;
         try {
-            (void)make_gpio_pps_source(spec, sink, nullptr);
+            (void)drivers::make_source(spec, sink, nullptr);
             FAIL() << "line " << bad;
         } catch (const drivers::DriverOptionError& e) {
             EXPECT_EQ(e.key, "line");
         }
     }
     spec.options["line"] = "18";
-    EXPECT_EQ(make_gpio_pps_source(spec, sink, nullptr)->name(), "pps-gpio:pps0");
+    EXPECT_EQ(drivers::make_source(spec, sink, nullptr)->name(), "pps-gpio:pps0");
 }
 
 }  // namespace
