@@ -169,6 +169,13 @@ std::optional<std::int64_t> ClockMapper::predicted_label(std::int64_t t_ns) cons
 // Re-initialises the offset on a labelled edge; a rate learnt before (from
 // NMEA, or from PPS before an unlock) is kept, since latency does not bias it.
 void ClockMapper::start_pps(std::int64_t t_ns, std::int64_t label_s) {
+    reanchor(t_ns, label_s * kNs, config_.pps_sigma_ns, Mode::Pps);
+}
+
+// Restarts the offset at `anchor_utc_ns` observed at `t_ns` (sigma `offset_sigma_ns`),
+// keeping a rate already learnt (predicted to t_ns) or starting it at zero.
+void ClockMapper::reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns,
+                           Mode mode) {
     if (rate_known_) {
         predict_to(t_ns);
     } else {
@@ -176,12 +183,12 @@ void ClockMapper::start_pps(std::int64_t t_ns, std::int64_t label_s) {
         p_(1, 1) = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
     }
     t_k_ns_ = t_ns;
-    anchor_utc_ns_ = label_s * kNs;
+    anchor_utc_ns_ = anchor_utc_ns;
     x_(0) = 0.0;
-    p_(0, 0) = config_.pps_sigma_ns * config_.pps_sigma_ns;
+    p_(0, 0) = offset_sigma_ns * offset_sigma_ns;
     p_(0, 1) = p_(1, 0) = 0.0;
     rate_known_ = true;
-    mode_ = Mode::Pps;
+    mode_ = mode;
     consecutive_gated_ = 0;
 }
 
@@ -308,20 +315,7 @@ void ClockMapper::count_missing(std::int64_t t_ns) {
 }
 
 void ClockMapper::init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns) {
-    if (rate_known_) {
-        predict_to(t_rx_ns);
-    } else {
-        x_(1) = 0.0;
-        p_(1, 1) = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
-    }
-    t_k_ns_ = t_rx_ns;
-    anchor_utc_ns_ = z_utc_ns;
-    x_(0) = 0.0;
-    p_(0, 0) = config_.nmea_latency_jitter_sigma_ns * config_.nmea_latency_jitter_sigma_ns;
-    p_(0, 1) = p_(1, 0) = 0.0;
-    rate_known_ = true;
-    mode_ = Mode::Nmea;
-    consecutive_gated_ = 0;
+    reanchor(t_rx_ns, z_utc_ns, config_.nmea_latency_jitter_sigma_ns, Mode::Nmea);
 }
 
 // NMEA-only time: z = t_utc + mean latency observes utc(t_rx). Only the

@@ -141,6 +141,7 @@ private:
     double innovation_ns(std::int64_t z_utc_ns) const;
     void fold_offset();
     void start_pps(std::int64_t t_ns, std::int64_t label_s);
+    void reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns, Mode mode);
     void pps_update(std::int64_t t_ns, std::int64_t label_s);
     void init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns);
     void nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns);
