@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "framed.hpp"
 #include "drivers/gnss/nmea_epoch.hpp"
 
 namespace seampos::drivers::gnss {
@@ -14,13 +15,7 @@ namespace {
 
 using namespace std::chrono;
 
-std::string framed(const std::string& body) {
-    unsigned sum = 0;
-    for (char c : body) sum ^= static_cast<unsigned char>(c);
-    char hex[8];
-    std::snprintf(hex, sizeof hex, "*%02X", sum);
-    return "$" + body + hex;
-}
+using test::framed;
 
 EpochOptions with_date(year_month_day d) {
     EpochOptions o;

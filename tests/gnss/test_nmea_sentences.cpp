@@ -4,19 +4,13 @@
 #include <cstdio>
 #include <string>
 
+#include "framed.hpp"
 #include "drivers/gnss/nmea.hpp"
 
 namespace seampos::drivers::gnss::nmea {
 namespace {
 
-// "$" + body + "*hh" with the checksum computed here (independently of checksum()).
-std::string framed(const std::string& body) {
-    unsigned sum = 0;
-    for (char c : body) sum ^= static_cast<unsigned char>(c);
-    char hex[8];
-    std::snprintf(hex, sizeof hex, "*%02X", sum);
-    return "$" + body + hex;
-}
+using gnss::test::framed;
 
 template <class T>
 T decode_as(const std::string& s) {

@@ -7,18 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "framed.hpp"
 #include "drivers/gnss/nmea_stream.hpp"
 
 namespace seampos::drivers::gnss {
 namespace {
 
-std::string framed(const std::string& body) {
-    unsigned sum = 0;
-    for (char c : body) sum ^= static_cast<unsigned char>(c);
-    char hex[8];
-    std::snprintf(hex, sizeof hex, "*%02X", sum);
-    return "$" + body + hex;
-}
+using test::framed;
 
 struct Sink final : hal::MeasurementSink {
     void on_measurement(const hal::Measurement& m) override { got.push_back(m); }

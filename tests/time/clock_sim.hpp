@@ -22,6 +22,13 @@
 
 namespace seampos::test {
 
+// The mapper's defaults with the PPS jitter the scenario simulates.
+inline engine::ClockMapperConfig config_for(double pps_jitter_ns) {
+    engine::ClockMapperConfig c;
+    c.pps_sigma_ns = pps_jitter_ns;
+    return c;
+}
+
 // POSIX seconds of a civil UTC time; second 60 normalises to the next day's
 // 00:00:00, exactly as the NMEA decoder adds the time of day to the date.
 inline std::int64_t posix_s(int y, unsigned m, unsigned d, int hh, int mm, int ss) {

@@ -18,11 +18,7 @@ using test::ClockSim;
 using test::Score;
 using test::SimConfig;
 
-ClockMapperConfig config_for(double pps_jitter_ns) {
-    ClockMapperConfig c;
-    c.pps_sigma_ns = pps_jitter_ns;
-    return c;
-}
+using test::config_for;
 
 TEST(ClockMapperEvents, MissingEdgesAreCountedAndLabelledByElapsedTime) {
     SimConfig sc;

@@ -16,11 +16,7 @@ using test::ClockSim;
 using test::Score;
 using test::SimConfig;
 
-ClockMapperConfig config_for(double pps_jitter_ns) {
-    ClockMapperConfig c;
-    c.pps_sigma_ns = pps_jitter_ns;
-    return c;
-}
+using test::config_for;
 
 // Pooled over seeded runs: the share within 3 sigma (99.73 % for a Gaussian)
 // and the mean 1-dof NEES (1 for an honest filter; 0.7-1.4 catches a sigma
