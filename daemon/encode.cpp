@@ -217,13 +217,6 @@ std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<Publi
     return line(j);
 }
 
-std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<engine::Fix>& latest,
-                        std::size_t active_devices) {
-    std::vector<PublishedFix> published;
-    for (const auto& f : latest) published.push_back({f, std::nullopt});
-    return encode_poll(now, published, {}, active_devices);
-}
-
 std::string encode_toff(const TimePair& toff) { return line(time_pair_object("TOFF", toff)); }
 std::string encode_pps(const TimePair& pps) { return line(time_pair_object("PPS", pps)); }
 

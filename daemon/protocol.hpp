@@ -159,8 +159,6 @@ std::string encode_tpv(const engine::Fix& fix, std::optional<double> ept_s = std
 // and seampos's "clock" array: the CLOCK object of every mapped device.
 std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<PublishedFix>& latest,
                         const std::vector<ClockStatus>& clocks, std::size_t active_devices);
-std::string encode_poll(std::optional<hal::UtcTime> now, const std::vector<engine::Fix>& latest,
-                        std::size_t active_devices);
 std::string encode_toff(const TimePair& toff);  // NMEA time of an epoch / its receive time
 std::string encode_pps(const TimePair& pps);    // a PPS edge's UTC second / its assert time
 // CLOCK (seampos): the mapping of the device's monotonic clock to UTC.

@@ -214,7 +214,7 @@ TEST(Encode, TwoDimensionalFixHasNoAltitudeOrEpv) {
 }
 
 TEST(Encode, PollDevicesWatchStatusError) {
-    const json poll = parse_line(proto::encode_poll(seampos::hal::utc_from_ns(0), {sample_fix()}, 1));
+    const json poll = parse_line(proto::encode_poll(seampos::hal::utc_from_ns(0), {{sample_fix(), std::nullopt}}, {}, 1));
     EXPECT_EQ(poll["class"], "POLL");
     EXPECT_EQ(poll["time"], "1970-01-01T00:00:00.000Z");
     EXPECT_EQ(poll["active"], 1);
