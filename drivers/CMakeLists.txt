@@ -23,3 +23,6 @@ target_sources(seampos_drivers PRIVATE
     pps/kernel_pps.cpp
     pps/gpio_pps.cpp)
 target_link_libraries(seampos_drivers PUBLIC PkgConfig::LIBGPS PRIVATE PkgConfig::LIBGPIOD)
+
+# Inertial sensors (IIO): its own fragment.
+include(imu/imu.cmake)

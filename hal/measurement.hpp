@@ -2,6 +2,7 @@
 // Plain data, units in the names, no I/O and no logic.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -90,6 +91,16 @@ struct SourceEvent {
     std::string detail;  // human-readable reason (errno text, path)
 };
 
-using Measurement = std::variant<GnssFix, GnssSky, PpsEdge, SourceEvent>;
+// One scan of an inertial sensor (IIO accelerometer + gyroscope channels), in the
+// device frame (x right, y forward, z up for a phone held flat), SI units.
+// A channel the device lacks is NaN.
+struct ImuSample {
+    std::string device;
+    MonoTime t;                          // the scan's IIO timestamp (CLOCK_MONOTONIC)
+    std::array<double, 3> accel_mps2{};  // specific force, includes gravity
+    std::array<double, 3> gyro_radps{};  // angular rate
+};
+
+using Measurement = std::variant<GnssFix, GnssSky, PpsEdge, SourceEvent, ImuSample>;
 
 }  // namespace seampos::hal

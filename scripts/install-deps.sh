@@ -12,7 +12,7 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev libgeographiclib-dev libsystemd-dev
   libsqlite3-dev libpcap-dev libsodium-dev libbenchmark-dev pps-tools
   # real components the tests talk to
-  gpsd gpsd-clients python3-gps tshark bluez iproute2 systemd valgrind time
+  gpsd gpsd-clients python3-gps python3-matplotlib tshark bluez iproute2 systemd valgrind time
   util-linux procps
 )
 

@@ -9,8 +9,13 @@ target_link_libraries(seampos_tools
     PUBLIC seampos_drivers nlohmann_json::nlohmann_json
     PRIVATE seampos_warnings PkgConfig::GEOGRAPHICLIB)
 
+add_subdirectory(sim)
+add_subdirectory(eval)
+add_subdirectory(plot)
+
 add_executable(seampos main.cpp)
-target_link_libraries(seampos PRIVATE seampos_tools CLI11::CLI11 seampos_warnings)
+target_link_libraries(seampos PRIVATE seampos_tools seampos_sim seampos_eval seampos_plot
+    CLI11::CLI11 seampos_warnings)
 install(TARGETS seampos RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(seampos_make_demo make_demo.cpp)

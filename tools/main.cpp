@@ -9,7 +9,10 @@
 
 #include "drivers/replay/recording.hpp"
 #include "tools/client.hpp"
+#include "tools/eval/eval_command.hpp"
 #include "tools/import_nmea.hpp"
+#include "tools/plot/plot_command.hpp"
+#include "tools/sim/sim_command.hpp"
 
 namespace {
 
@@ -142,8 +145,17 @@ int main(int argc, char** argv) {
     import->add_option("OUT", import_out, "recording folder to create")->required();
     import->add_option("--device", import_device, "device id in the recording")->capture_default_str();
 
+    const seampos::tools::Subcommand more[] = {
+        seampos::tools::add_sim_command(app),
+        seampos::tools::add_eval_command(app),
+        seampos::tools::add_plot_command(app),
+    };
+
     CLI11_PARSE(app, argc, argv);
     try {
+        for (const auto& command : more) {
+            if (*command.app) return command.run();
+        }
         if (*watch) return run_watch(watch_args, watch_json, watch_count, watch_timeout_s);
         if (*get) return run_watch(get_args, get_json, 1, get_timeout_s);
         if (*status) return run_status(status_args, status_json, status_timeout_s);

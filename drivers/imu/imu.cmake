@@ -1,0 +1,1 @@
+# IIO inertial sensors: buffer layout and scan decoding (pure), later the device source.

@@ -1,0 +1,2 @@
+#include "tools/sim/gnss_sim.hpp"
+// placeholder until the GNSS simulator lands

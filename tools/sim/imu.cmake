@@ -1,0 +1,1 @@
+target_sources(seampos_sim PRIVATE imu_sim.cpp)

@@ -1,0 +1,2 @@
+#include "tools/sim/scenario.hpp"
+// placeholder until the scenario loader lands

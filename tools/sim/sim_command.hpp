@@ -1,0 +1,10 @@
+// `seampos sim` (docs/cli.md).
+#pragma once
+
+#include "tools/command.hpp"
+
+namespace seampos::tools {
+
+Subcommand add_sim_command(CLI::App& app);
+
+}  // namespace seampos::tools

@@ -1,0 +1,2 @@
+#include "tools/sim/simulate.hpp"
+// placeholder until the orchestrator lands

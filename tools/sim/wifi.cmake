@@ -1,0 +1,1 @@
+target_sources(seampos_sim PRIVATE wifi_sim.cpp)

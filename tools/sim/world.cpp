@@ -1,0 +1,2 @@
+#include "tools/sim/world.hpp"
+// placeholder until the world model lands
