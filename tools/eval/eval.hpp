@@ -1,0 +1,36 @@
+// seampos eval: replays a recording through one engine per device (peers linked
+// in process) and scores every fix against truth.csv, beside the Cramér-Rao
+// bound for the same epochs. docs/eval.md documents every figure.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace seampos::eval {
+
+struct EvalOptions {
+    std::vector<std::string> modules;  // empty: every module the engine ran
+    bool series = false;               // add the per-epoch "series" object (for plotting)
+};
+
+// The evaluation as one JSON object. Keys (docs/eval.md): scenario, overall,
+// by_module, by_zone, by_device (each {rmse_m, mean_m, std_m, cep50_m, cep95_m,
+// availability, ttff_s, crlb_rmse_m, crlb_ratio, nees, epochs}), aps, thesis,
+// and with options.series:
+//   "series": {
+//     "devices": [{"id": "p0",
+//                  "truth": [[t_s, east_m, north_m, zone], ...],
+//                  "fixes": [[t_s, east_m, north_m, source, error_m, eph_m], ...]}],
+//     "aps": [{"bssid": "...", "true_enu_m": [e, n, u], "est_enu_m": [e, n, u] or null}]
+//   }
+// t_s is seconds since the recording's first truth row. Throws std::runtime_error
+// (RecordingError and others) with a message naming the file on bad input.
+nlohmann::json evaluate_recording(const std::filesystem::path& dir, const EvalOptions& options);
+
+// The human-readable report of an evaluation (tables, the thesis's rows beside ours).
+std::string format_report(const nlohmann::json& evaluation);
+
+}  // namespace seampos::eval
