@@ -75,7 +75,32 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
         return std::nullopt;
     }
     ++counters_.fixes;
+    publish_fix(*fix);
     return fix;
+}
+
+void Engine::publish_fix(const Fix& fix) {
+    // Peers need a dated fix: without UTC they cannot relate it to their own time.
+    if (peer_link_ == nullptr || !fix.t_utc) return;
+    PeerMessage m;
+    m.sender = fix.device;
+    m.sequence = ++peer_sequence_;
+    m.body = PeerGnssFix{*fix.t_utc, fix.lat_deg, fix.lon_deg,
+                         fix.alt_hae_m.value_or(frame_ ? frame_->origin().h_m : 0.0), fix.cov_enu_m2};
+    peer_link_->publish(m);
+    ++counters_.peer_sent;
+}
+
+void Engine::on_peer_message(const PeerMessage& message) {
+    auto& last = peer_last_sequence_[message.sender];
+    // A sequence not above the last one seen is a duplicate or a replay.
+    if (message.version != kPeerMessageVersion || message.sequence <= last) {
+        ++counters_.peer_dropped;
+        return;
+    }
+    last = message.sequence;
+    ++counters_.peer_received;
+    if (const auto* f = std::get_if<PeerGnssFix>(&message.body)) peer_fixes_[message.sender] = *f;
 }
 
 }  // namespace seampos::engine

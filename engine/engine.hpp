@@ -12,6 +12,7 @@
 #include "engine/arbiter.hpp"
 #include "engine/fix.hpp"
 #include "engine/frame.hpp"
+#include "engine/peer.hpp"
 #include "engine/time.hpp"
 #include "hal/measurement.hpp"
 
@@ -28,9 +29,12 @@ struct EngineCounters {
     std::uint64_t fixes = 0;
     std::uint64_t gnss_without_position = 0;  // epochs with no usable lat/lon (no fix)
     std::uint64_t gnss_without_time = 0;      // epochs without a dated UTC time: mapper not fed
+    std::uint64_t peer_sent = 0;              // messages published on the peer link
+    std::uint64_t peer_received = 0;          // accepted peer messages
+    std::uint64_t peer_dropped = 0;           // unknown version or a sequence already seen (replay)
 };
 
-class Engine {
+class Engine final : public PeerReceiver {
 public:
     explicit Engine(EngineConfig config);
     // Returns the fix this measurement produced, if any.
@@ -46,7 +50,17 @@ public:
     // Every device's mapper, ordered by device id.
     const std::map<std::string, ClockMapper>& clocks() const { return clocks_; }
 
+    // Peer link (engine/peer.hpp): each GNSS fix the engine makes is published
+    // on `link` (nullptr: none). The link must outlive the engine or be reset.
+    void set_peer_link(PeerLink* link) { peer_link_ = link; }
+    // A peer's message, from the link. Keeps the newest GNSS fix of each peer.
+    void on_peer_message(const PeerMessage& message) override;
+    // The latest GNSS fix of every peer heard from, by sender id.
+    const std::map<std::string, PeerGnssFix>& peer_fixes() const { return peer_fixes_; }
+
 private:
+    void publish_fix(const Fix& fix);
+
     std::optional<Fix> on_gnss(const hal::GnssFix& g);
     ClockMapper& clock_of(const std::string& device);
 
@@ -55,6 +69,10 @@ private:
     Arbiter arbiter_;
     EngineCounters counters_;
     std::map<std::string, ClockMapper> clocks_;
+    PeerLink* peer_link_ = nullptr;
+    std::uint64_t peer_sequence_ = 0;
+    std::map<std::string, std::uint64_t> peer_last_sequence_;  // by sender
+    std::map<std::string, PeerGnssFix> peer_fixes_;
 };
 
 }  // namespace seampos::engine

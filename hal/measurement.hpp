@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hal/time.hpp"
+#include "hal/wifi.hpp"
 
 namespace seampos::hal {
 
@@ -101,6 +102,7 @@ struct ImuSample {
     std::array<double, 3> gyro_radps{};  // angular rate
 };
 
-using Measurement = std::variant<GnssFix, GnssSky, PpsEdge, SourceEvent, ImuSample>;
+using Measurement =
+    std::variant<GnssFix, GnssSky, PpsEdge, SourceEvent, ImuSample, WifiBeacon, WifiRange>;
 
 }  // namespace seampos::hal

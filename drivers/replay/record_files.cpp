@@ -157,13 +157,18 @@ std::vector<hal::PpsEdge> read_pps_csv(const fs::path& file, const std::string& 
     return edges;
 }
 
-std::vector<TruthRow> read_truth_csv(const fs::path& file, ReadReport& report) {
+std::vector<TruthRow> read_truth_csv(const fs::path& file, ReadReport& report,
+                                     std::vector<std::string>* zones) {
     const std::string text = slurp(file);
     std::vector<TruthRow> rows;
     std::vector<std::size_t> col;
+    std::optional<std::size_t> zone_col;
     for_each_line(text, file, report, [&](std::size_t number, std::string_view line) {
         if (number == 1) {
             col = find_columns(line, file, {"t_ns", "device", "east_m", "north_m", "up_m"});
+            const auto names = split_csv(line);
+            const auto z = std::find(names.begin(), names.end(), std::string_view("zone"));
+            if (z != names.end()) zone_col = static_cast<std::size_t>(z - names.begin());
             return;
         }
         const auto f = split_csv(line);
@@ -179,6 +184,10 @@ std::vector<TruthRow> read_truth_csv(const fs::path& file, ReadReport& report) {
         }
         row.t = hal::utc_from_ns(t_ns);
         row.device = std::string(f[col[1]]);
+        // A row shorter than the zone column keeps an empty zone rather than being dropped.
+        if (zones != nullptr) {
+            zones->emplace_back(zone_col && *zone_col < f.size() ? f[*zone_col] : std::string_view{});
+        }
         rows.push_back(std::move(row));
         ++report.records;
     });

@@ -121,17 +121,37 @@ struct TruthRow {
     double north_m = 0.0;
     double up_m = 0.0;
 };
-// Columns are found by header name; extra columns (e.g. "zone") are ignored.
-std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file, ReadReport& report);
+// Columns are found by header name; extra columns are ignored, except that with
+// `zones` given it receives the optional "zone" column ("outdoor", "1-wall", ...),
+// one entry per returned row (empty strings when the file has no such column).
+std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file, ReadReport& report,
+                                     std::vector<std::string>* zones = nullptr);
 
 // --- writer -------------------------------------------------------------------
 
 struct WriterCounters {
     std::uint64_t records = 0;
     std::uint64_t bytes = 0;
-    std::uint64_t dropped = 0;  // unsupported stream or an LF inside a record
+    // Unsupported stream, an LF inside a line record, or a packet a pcap cannot
+    // hold (empty, over kPcapSnapLen, a time before 0 or past 2106, an ftm.pcap
+    // record that is not exactly one netlink message).
+    std::uint64_t dropped = 0;
     std::uint64_t write_errors = 0;
 };
+
+// The pcap streams (docs/recording-format.md): classic pcap 2.4 in host byte
+// order with the nanosecond magic 0xa1b23c4d; record time = t_rx (device
+// CLOCK_MONOTONIC) in seconds + nanoseconds.
+inline constexpr std::string_view kWifiPcapStream = "wifi.pcap";  // LINKTYPE_IEEE802_11_RADIOTAP
+inline constexpr std::string_view kFtmPcapStream = "ftm.pcap";    // LINKTYPE_NETLINK, nlmon cooked header
+inline constexpr std::uint32_t kPcapMagicNs = 0xa1b23c4d;
+inline constexpr std::uint32_t kPcapSnapLen = 262144;  // libpcap's MAXIMUM_SNAPLEN
+inline constexpr std::size_t kPcapFileHeaderBytes = 24;
+inline constexpr std::size_t kPcapRecordHeaderBytes = 16;
+// The 24-byte file header for `linktype`; one record (16-byte header + packet),
+// nothing when the packet or the time cannot be stored (see `dropped`).
+std::string pcap_file_header(std::uint32_t linktype);
+std::optional<std::string> pcap_record(hal::MonoTime t_rx, std::span<const std::uint8_t> packet);
 
 // The recorder: seamposd --record DIR. Buffers records per file and appends them on
 // flush() (and whenever a buffer passes kFlushBytes), so a killed daemon loses at
@@ -150,8 +170,12 @@ public:
     void set_origin(const GeoOrigin& origin);
     void set_nmea_initial_date(const std::string& device_id, std::chrono::year_month_day date);
     void set_truth_file(const std::string& file_name);
-    // Streams: "gnss.nmea" (bytes = one framed line) and "pps.csv" (bytes = decimal
-    // "t_assert_ns,sequence" row, as the PPS driver formats it). Others are dropped.
+    // Streams: "gnss.nmea" (bytes = one framed line), "pps.csv" (bytes = decimal
+    // "t_assert_ns,sequence" row, as the PPS driver formats it), "wifi.pcap"
+    // (bytes = one radiotap frame as captured) and "ftm.pcap" (bytes = one
+    // netlink message as received; the FTM source taps the nl80211 family
+    // announcement first). Others are dropped. A pcap file gets its header the
+    // moment it is created, so it is a valid (empty) capture even before a flush.
     void on_raw(std::string_view device, std::string_view stream, hal::MonoTime t_rx,
                 std::span<const char> bytes) override;
     void flush();
@@ -165,7 +189,9 @@ private:
         std::string buffer;
     };
     OpenFile& file_for(const std::string& device, std::string_view stream);
-    void flush_file(OpenFile& file);
+    std::optional<std::string> format_record(std::string_view stream, hal::MonoTime t_rx,
+                                             std::span<const char> bytes) const;
+    bool flush_file(OpenFile& file);  // false when a write failed (the rest of the buffer is lost)
     void save_manifest();
 
     std::filesystem::path dir_;

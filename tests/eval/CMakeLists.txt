@@ -1,1 +1,9 @@
 # Evaluator and CRLB tests.
+add_executable(test_crlb test_crlb.cpp)
+target_link_libraries(test_crlb PRIVATE seampos_engine seampos_test_support seampos_warnings)
+gtest_discover_tests(test_crlb PROPERTIES LABELS unit)
+
+add_executable(test_eval test_metrics.cpp test_eval_demo.cpp test_eval_sim.cpp)
+target_link_libraries(test_eval PRIVATE seampos_eval seampos_test_support seampos_warnings)
+add_dependencies(test_eval demo_recording)
+gtest_discover_tests(test_eval PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)

@@ -1,11 +1,57 @@
 #include "tools/eval/eval_command.hpp"
 
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "tools/eval/eval.hpp"
+
 namespace seampos::tools {
 
+namespace {
+
+struct EvalArgs {
+    std::string dir;
+    bool json = false;
+    std::string modules;  // comma-separated
+    bool series = false;
+};
+
+std::vector<std::string> split_modules(const std::string& list) {
+    std::vector<std::string> out;
+    std::stringstream ss(list);
+    std::string m;
+    while (std::getline(ss, m, ',')) {
+        if (!m.empty()) out.push_back(m);
+    }
+    return out;
+}
+
+int run_eval(const EvalArgs& args) {
+    eval::EvalOptions options;
+    options.modules = split_modules(args.modules);
+    options.series = args.series;
+    const auto evaluation = eval::evaluate_recording(args.dir, options);
+    if (args.json) {
+        std::cout << evaluation.dump(2) << "\n";
+    } else {
+        std::cout << eval::format_report(evaluation);
+    }
+    return 0;
+}
+
+}  // namespace
+
 Subcommand add_eval_command(CLI::App& app) {
+    auto args = std::make_shared<EvalArgs>();
     Subcommand s;
-    s.app = app.add_subcommand("eval", "(not yet built)");
-    s.run = [] { return 2; };
+    s.app = app.add_subcommand("eval", "replay a recording through the engine and score it against truth");
+    s.app->add_option("DIR", args->dir, "recording folder (with truth.csv)")->required();
+    s.app->add_flag("--json", args->json, "print the evaluation as one JSON object (docs/eval.md)");
+    s.app->add_option("--modules", args->modules,
+                      "score only these sources, comma-separated (gnss,wifi,sils,sils+ap,unils)");
+    s.app->add_flag("--series", args->series, "add the per-epoch \"series\" object (for seampos plot)");
+    s.run = [args] { return run_eval(*args); };
     return s;
 }
 

@@ -7,6 +7,9 @@ add_library(seampos_sim STATIC
     gnss_sim.cpp
     simulate.cpp
     sim_command.cpp
+    core_toml.cpp
+    core_scenario_items.cpp
+    core_gnss.cpp
 )
 target_include_directories(seampos_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(seampos_sim PRIVATE

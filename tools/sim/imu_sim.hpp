@@ -1,5 +1,5 @@
 // Simulates inertial samples (iio/): a walking model read by an IIO accelerometer and gyroscope
-// for every device of a scenario. docs/sim-imu.md documents the model and byte layout.
+// for every device of a scenario. docs/sim-imu.md documents the model, docs/iio.md the files.
 #pragma once
 
 #include <cstddef>
@@ -9,6 +9,9 @@
 #include "tools/sim/source_sim.hpp"
 
 namespace seampos::sim {
+
+// The true steps beside iio/ (docs/sim-imu.md), for scoring step counting (thesis Table 5-2).
+inline constexpr const char* kImuStepsFile = "imu_steps.csv";
 
 class ImuSimulator {
 public:

@@ -58,6 +58,7 @@ struct DeviceSpec {
     double height_m = 1.2;
     std::int64_t mono_start_ns = 0;  // CLOCK_MONOTONIC at scenario start (generated if 0)
     double clock_drift_ppm = 0.0;    // device oscillator error (generated if not given)
+    bool clock_drift_set = false;    // clock_drift_ppm was given (so 0 means exactly 0)
     bool has_gnss = true;
     bool has_wifi = true;
     bool has_bt = true;
@@ -94,6 +95,8 @@ struct Scenario {
     std::string reproduces;  // "thesis Table 4-1", "§3.5.2", ...
     std::string notes;
     double duration_s = 60.0;
+    double truth_rate_hz = 10.0;  // truth.csv rows per device per second
+    ErrorModel error_model = ErrorModel::Thesis;  // `--error-model` overrides
     std::uint64_t seed = 1;  // default seed; --seed overrides
     std::int64_t utc_start_ns = 1'428'912'000'000'000'000;  // 2015-04-13T08:00:00Z
     drivers::replay::GeoOrigin origin{51.99900, -0.98700, 146.0};

@@ -11,13 +11,31 @@
 
 namespace seampos::sim {
 
-// ---- WiFi beacons (owned by wifi_sim) ----------------------------------------
+// Power-law clock noise: one-sided PSD of fractional frequency
+// S_y(f) = h2 f^2 + h1 f + h0 + hm1 f^-1 + hm2 f^-2 (IEEE 1139 convention, the
+// one the Allan-variance formulas of thesis Table 3-1 use). Defaults: Table 3-1.
+struct ClockNoiseH {
+    double h2 = 3e-14;   // white phase
+    double h1 = 3e-12;   // flicker phase
+    double h0 = 1e-12;   // white frequency
+    double hm1 = 5e-11;  // flicker frequency
+    double hm2 = 7e-14;  // random-walk frequency
+    double scale = 1.0;  // multiplies every h (docs/sim-wifi.md: the literal values are ppm-class)
+};
+
+// ---- WiFi beacons (owned by wifi_sim; docs/sim-wifi.md) ----------------------
 struct WifiSpec {
-    bool enabled = false;
-    // Fields are added by the wifi simulator (AP clock h-parameters, time
-    // reference gnss|network, sensitivity, channel plan, FTM settings, ...).
-    std::map<std::string, double> params;
-    std::string time_reference = "gnss";  // "gnss" | "network" (the thesis's baseline)
+    bool enabled = false;  // the [wifi] table's `enabled`, true when the table exists
+    double sensitivity_dbm = -90.0;        // a beacon whose RSSI is below is lost
+    double rssi_sigma_db = 4.0;            // log-normal shadowing (thesis §2: HW varies ±4 dB)
+    std::string time_reference = "gnss";   // "gnss" | "network" (the thesis's baseline)
+    double gnss_time_sigma_ns = 6.0;       // receive-time error with GNSS time (§3.2.3: ±6 ns)
+    double network_time_sigma_ns = 58.7;   // with network time (§3.5.2: 17.6 m / c)
+    ClockNoiseH clock_noise;               // AP clock drift (DWC, eq 3.3)
+    double tsf_start_max_s = 86400.0 * 30; // AP TSF at scenario start: uniform in [0, this)
+    double host_latency_us = 45.0;         // pcap time after the end of the frame: |N(0, this)|
+    bool channel_access = true;            // DIFS + random backoff before each beacon (802.11b DCF)
+    std::map<int, double> channel_freq_mhz;  // overrides of the standard channel -> MHz plan
 };
 
 }  // namespace seampos::sim

@@ -52,9 +52,26 @@ public:
     // Inverse of mono_ns (to the nearest ns).
     std::int64_t true_from_mono_ns(std::size_t i, std::int64_t mono_ns) const;
     std::int64_t utc_ns(std::int64_t t_ns) const { return scenario_.utc_start_ns + t_ns; }
+    // Distance from p to the nearest wall (infinite without walls); GNSS multipath grows near walls.
+    double distance_to_nearest_wall_m(const Eigen::Vector2d& p_m) const;
+
+    // Heading changes at most this fast (a pedestrian turning on the spot), so the
+    // IMU simulator sees a finite turn rate instead of a step.
+    static constexpr double kMaxTurnRateRadps = 1.5707963267948966;  // 90 deg/s
+
+    // One straight walk or pause, precomputed per device (legs are contiguous in time).
+    struct Leg {
+        std::int64_t t0_ns = 0;
+        std::int64_t t1_ns = 0;
+        Eigen::Vector2d p0_m = Eigen::Vector2d::Zero();
+        Eigen::Vector2d p1_m = Eigen::Vector2d::Zero();
+        bool walking = false;
+        double heading_rad = 0.0;       // direction of travel; pauses keep the last one
+        double turn_from_rad = 0.0;     // heading at t0; turns toward heading_rad at the max rate
+    };
+    const std::vector<Leg>& legs(std::size_t i) const { return legs_[i]; }
 
 private:
-    struct Leg;  // one straight walk or pause, precomputed per device
     Scenario scenario_;
     std::uint64_t seed_;
     std::vector<std::vector<Leg>> legs_;  // per device

@@ -1,0 +1,53 @@
+// The peer link between cooperating devices (DESIGN.md "Peer link"): what one
+// device's engine tells the others, and the two ends an engine talks through.
+// The evaluator links engines in process (tools/eval/eval_peer_bus.hpp); the
+// daemon's UDP multicast link implements the same interface. Plain data here:
+// transports own framing, authentication and timeouts.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <variant>
+
+#include "hal/time.hpp"
+
+namespace seampos::engine {
+
+inline constexpr std::uint16_t kPeerMessageVersion = 1;
+
+// A peer's own GNSS fix: where it was (WGS84, frame-independent, so peers with
+// different local frames agree) and how sure it was. Peers are metres to tens
+// of metres apart, so its local-level ENU covariance holds in the receiver's frame.
+struct PeerGnssFix {
+    hal::UtcTime t_utc;        // the fix's epoch time
+    double lat_deg = 0.0;
+    double lon_deg = 0.0;
+    double h_m = 0.0;          // above the WGS84 ellipsoid
+    Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Zero();
+};
+
+// One message on the link. Later kinds (time offsets, ranges, AP map entries)
+// join the variant; a receiver ignores kinds it does not know.
+struct PeerMessage {
+    std::uint16_t version = kPeerMessageVersion;
+    std::string sender;          // the sending device's id
+    std::uint64_t sequence = 0;  // per sender, from 1, strictly increasing (replay guard)
+    std::variant<PeerGnssFix> body;
+};
+
+// The sending end: an engine publishes what its peers should know.
+class PeerLink {
+public:
+    virtual ~PeerLink() = default;
+    virtual void publish(const PeerMessage& message) = 0;
+};
+
+// The receiving end: the link delivers every other device's messages here.
+class PeerReceiver {
+public:
+    virtual ~PeerReceiver() = default;
+    virtual void on_peer_message(const PeerMessage& message) = 0;
+};
+
+}  // namespace seampos::engine
