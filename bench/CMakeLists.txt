@@ -4,3 +4,5 @@ target_link_libraries(bench_nmea PRIVATE seampos_drivers benchmark::benchmark se
 target_compile_definitions(bench_nmea PRIVATE SEAMPOS_SHARED_DIR="${SEAMPOS_SHARED_DIR}")
 add_executable(bench_engine bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE seampos_engine benchmark::benchmark seampos_warnings)
+add_executable(bench_waploc bench_waploc.cpp)
+target_link_libraries(bench_waploc PRIVATE seampos_engine benchmark::benchmark seampos_warnings)

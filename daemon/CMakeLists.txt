@@ -35,3 +35,4 @@ target_compile_definitions(seampos_daemon_lib PRIVATE SEAMPOS_REV="${SEAMPOS_REV
 add_executable(seamposd main.cpp)
 target_link_libraries(seamposd PRIVATE seampos_daemon_lib seampos_warnings)
 install(TARGETS seamposd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+include(apmap.cmake)

@@ -26,3 +26,5 @@ target_link_libraries(seampos_drivers PUBLIC PkgConfig::LIBGPS PRIVATE PkgConfig
 
 # Inertial sensors (IIO): its own fragment.
 include(imu/imu.cmake)
+include(wifi/wifi.cmake)
+include(wifi/nl80211.cmake)

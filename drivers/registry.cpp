@@ -6,6 +6,7 @@
 #include "drivers/gnss/tty_source.hpp"
 #include "drivers/pps/gpio_pps.hpp"
 #include "drivers/pps/kernel_pps.hpp"
+#include "drivers/wifi/monitor_source.hpp"
 
 namespace seampos::drivers {
 
@@ -29,7 +30,7 @@ void check_keys(const DriverSpec& spec, std::span<const std::string_view> keys) 
     }
 }
 
-const std::array<DriverEntry, 4> kDrivers{{
+const std::array<DriverEntry, 5> kDrivers{{
     {"nmea-tty", "NMEA 0183 GNSS receiver on a serial or USB tty", gnss::kTtyOptionKeys,
      &gnss::make_tty_source},
     {"gpsd", "a running gpsd, through libgps (TPV, SKY, GST)", gnss::kGpsdOptionKeys,
@@ -38,6 +39,8 @@ const std::array<DriverEntry, 4> kDrivers{{
      &pps::make_kernel_pps_source},
     {"pps-gpio", "PPS on a GPIO line (libgpiod rising-edge events)", pps::kGpioPpsOptionKeys,
      &pps::make_gpio_pps_source},
+    {"wifi-monitor", "WiFi beacons from a monitor interface (nl80211, AF_PACKET)",
+     wifi::kMonitorOptionKeys, &wifi::make_monitor_source},
 }};
 
 }  // namespace

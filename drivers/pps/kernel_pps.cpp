@@ -66,9 +66,7 @@ SequenceTracker::Step SequenceTracker::observe(std::uint64_t sequence) {
 
 // ---- the device source ----
 
-namespace {
-
-ClockSample sample_clocks() {
+ClockSample sample_clock_pair() {
     std::array<ClockSample, 3> tries{};
     for (auto& s : tries) {
         timespec a{}, r{}, b{};
@@ -79,8 +77,6 @@ ClockSample sample_clocks() {
     }
     return tightest_sample(tries).value_or(tries[0]);
 }
-
-}  // namespace
 
 KernelPpsSource::KernelPpsSource(KernelPpsOptions options, hal::MeasurementSink& sink,
                                  hal::RawTap* tap)
@@ -162,7 +158,7 @@ void KernelPpsSource::poll_once(hal::MonoTime now) {
         ++fetch_errors_;
         return lose(now, std::string("time_pps_fetch: ") + std::strerror(errno));
     }
-    const ClockSample clocks = sample_clocks();
+    const ClockSample clocks = sample_clock_pair();
     const auto sequence = static_cast<std::uint64_t>(info.assert_sequence);
     if (sequence == 0) return;  // no edge captured since the device appeared
     const auto step = sequence_.observe(sequence);

@@ -50,6 +50,10 @@ struct ClockSample {
 // with a negative spread are impossible and skipped. Nothing if none is usable.
 std::optional<ClockSample> tightest_sample(std::span<const ClockSample> samples);
 
+// Reads the clocks now: the tightest of three (mono, real, mono) triples. Shared by
+// every source that maps a CLOCK_REALTIME kernel stamp onto CLOCK_MONOTONIC.
+ClockSample sample_clock_pair();
+
 // realtime - monotonic at the sample (the realtime reading sits mid-way between the two).
 std::int64_t realtime_minus_mono_ns(const ClockSample& s);
 

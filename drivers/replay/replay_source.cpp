@@ -48,26 +48,40 @@ ReplaySource::ReplaySource(fs::path dir, ReplayOptions options, hal::Measurement
         pps_ = read_pps_csv(dir_ / device_ / kPpsFile, device_, pps_report);
         merge_report(report_, pps_report);
     }
+    if (entry.has_stream(kWifiPcapFile)) {
+        try {
+            wifi_ = wifi::read_pcap_file(dir_ / device_ / kWifiPcapFile, &wifi_truncated_tail_);
+        } catch (const wifi::PcapError& e) {
+            throw RecordingError(e.what());
+        }
+        has_wifi_ = true;
+    }
     gnss::NmeaStreamOptions nmea_options;
     nmea_options.epoch.initial_date = entry.nmea_initial_date;
     decoder_.emplace(device_, sink_, nmea_options);
     build_timeline();
 }
 
-// Merges the two files by recorded time; each file keeps its own order.
+// Merges the files by recorded time; each file keeps its own order. On equal
+// times NMEA goes first, then PPS, then WiFi.
 void ReplaySource::build_timeline() {
-    timeline_.reserve(nmea_.records.size() + pps_.size());
+    timeline_.reserve(nmea_.records.size() + pps_.size() + wifi_.size());
     std::size_t i = 0;
     std::size_t j = 0;
-    while (i < nmea_.records.size() || j < pps_.size()) {
-        const bool take_pps = j < pps_.size() &&
-                              (i == nmea_.records.size() || pps_[j].t_assert < nmea_.records[i].t_rx);
-        if (take_pps) {
-            timeline_.push_back({pps_[j].t_assert, true, j});
-            ++j;
-        } else {
-            timeline_.push_back({nmea_.records[i].t_rx, false, i});
-            ++i;
+    std::size_t k = 0;
+    while (i < nmea_.records.size() || j < pps_.size() || k < wifi_.size()) {
+        std::optional<Item> best;
+        const auto consider = [&best](hal::MonoTime t, Stream s, std::size_t index) {
+            if (!best || t < best->t) best = Item{t, s, index};
+        };
+        if (i < nmea_.records.size()) consider(nmea_.records[i].t_rx, Stream::Nmea, i);
+        if (j < pps_.size()) consider(pps_[j].t_assert, Stream::Pps, j);
+        if (k < wifi_.size()) consider(hal::mono_from_ns(wifi_[k].t_ns), Stream::Wifi, k);
+        timeline_.push_back(*best);
+        switch (best->stream) {
+            case Stream::Nmea: ++i; break;
+            case Stream::Pps: ++j; break;
+            case Stream::Wifi: ++k; break;
         }
     }
 }
@@ -109,12 +123,22 @@ void ReplaySource::on_wake(hal::MonoTime now) {
 }
 
 void ReplaySource::emit(const Item& item) {
-    if (item.is_pps) {
-        ++pps_edges_;
-        sink_.on_measurement(pps_[item.index]);
-        return;
+    switch (item.stream) {
+        case Stream::Pps:
+            ++pps_edges_;
+            sink_.on_measurement(pps_[item.index]);
+            return;
+        case Stream::Wifi: {
+            const wifi::PcapRecord& rec = wifi_[item.index];
+            auto beacon = wifi::decode_monitor_frame(rec.data, item.t, device_, wifi_counters_);
+            if (beacon) sink_.on_measurement(std::move(*beacon));
+            return;
+        }
+        case Stream::Nmea: emit_nmea(nmea_.records[item.index]); return;
     }
-    const NmeaRecord& rec = nmea_.records[item.index];
+}
+
+void ReplaySource::emit_nmea(const NmeaRecord& rec) {
     // The live tty driver emits an open epoch after this much silence; so does its replay.
     if (last_nmea_t_ && rec.t_rx - *last_nmea_t_ > kNmeaSilenceFlush) {
         decoder_->flush(*last_nmea_t_ + kNmeaSilenceFlush);
@@ -137,6 +161,17 @@ hal::Counters ReplaySource::counters() const {
                       {"bad_records", report_.bad},
                       {"pps_edges", pps_edges_}};
     for (auto& c : decoder_->counter_list()) out.push_back(std::move(c));
+    if (has_wifi_) {
+        const wifi::FrameCounters& w = wifi_counters_;
+        out.insert(out.end(), {{"wifi_frames", w.frames},
+                               {"wifi_beacons", w.beacons},
+                               {"wifi_not_beacon", w.not_beacon},
+                               {"wifi_bad_radiotap", w.bad_radiotap},
+                               {"wifi_truncated", w.truncated},
+                               {"wifi_bad_fcs", w.bad_fcs},
+                               {"wifi_bad_vendor_ie", w.bad_vendor_ie},
+                               {"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U}});
+    }
     return out;
 }
 

@@ -1,6 +1,9 @@
 // A recording folder as a source: the device's gnss.nmea lines go through the same
-// NmeaStreamDecoder a live tty uses, pps.csv rows become PpsEdge. Measurements
-// carry the RECORDED times; only the pacing follows the real monotonic clock.
+// NmeaStreamDecoder a live tty uses, pps.csv rows become PpsEdge, wifi.pcap
+// frames go through the same decode_monitor_frame a live monitor interface uses
+// (the pcap record time is the device's CLOCK_MONOTONIC receive time).
+// Measurements carry the RECORDED times; only the pacing follows the real
+// monotonic clock.
 #pragma once
 
 #include <cstddef>
@@ -11,6 +14,8 @@
 
 #include "drivers/gnss/nmea_stream.hpp"
 #include "drivers/replay/recording.hpp"
+#include "drivers/wifi/monitor_frame.hpp"
+#include "drivers/wifi/pcap_file.hpp"
 #include "hal/source.hpp"
 
 namespace seampos::drivers::replay {
@@ -21,6 +26,9 @@ struct ReplayOptions {
     std::string device;  // empty = first device in the manifest
     std::size_t max_records_per_wake = 64;  // bounds one on_wake so the loop keeps serving clients
 };
+
+// The device's beacon capture in a recording (docs/recording-format.md, docs/wifi.md).
+inline constexpr std::string_view kWifiPcapFile = "wifi.pcap";
 
 // Same as the live driver: an epoch still open after this much silence is emitted.
 inline constexpr hal::Duration kNmeaSilenceFlush = std::chrono::milliseconds(1500);
@@ -49,15 +57,18 @@ public:
     hal::Counters counters() const override;
 
 private:
-    // One timeline entry: an NMEA line (index into nmea_.records) or a PPS edge.
+    // One timeline entry: an NMEA line (index into nmea_.records), a PPS edge or a
+    // wifi.pcap record.
+    enum class Stream : std::uint8_t { Nmea, Pps, Wifi };
     struct Item {
         hal::MonoTime t;
-        bool is_pps = false;
+        Stream stream = Stream::Nmea;
         std::size_t index = 0;
     };
     void build_timeline();
     hal::MonoTime due_time(hal::MonoTime recorded) const;
     void emit(const Item& item);
+    void emit_nmea(const NmeaRecord& rec);
     void finish();
 
     std::filesystem::path dir_;
@@ -67,6 +78,10 @@ private:
     std::string device_;
     NmeaFile nmea_;
     std::vector<hal::PpsEdge> pps_;
+    std::vector<wifi::PcapRecord> wifi_;
+    bool has_wifi_ = false;
+    bool wifi_truncated_tail_ = false;  // wifi.pcap ends inside a record (a writer killed mid-record)
+    wifi::FrameCounters wifi_counters_;
     ReadReport report_;  // nmea and pps files together
     std::vector<Item> timeline_;
     std::optional<gnss::NmeaStreamDecoder> decoder_;

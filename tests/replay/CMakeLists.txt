@@ -8,6 +8,7 @@ add_executable(test_replay
     test_import_nmea.cpp
     test_demo.cpp
     test_client.cpp
+    test_writer_pcap.cpp
 )
 target_link_libraries(test_replay PRIVATE seampos_tools seampos_drivers seampos_test_support
     seampos_warnings PkgConfig::GEOGRAPHICLIB)

@@ -71,7 +71,7 @@ TEST(RecordingRoundTrip, ReplayEmitsFixesAndPpsAtRecordedTimes) {
     const auto rec = dir / "rec";
     {
         RecordingWriter w(rec, "test");
-        tap_line(w, "gps", 1'000'000'000, "t_assert_ns,sequence is not a row", "wifi.pcap");
+        tap_line(w, "gps", 1'000'000'000, "t_assert_ns,sequence is not a row", "bt.btsnoop");
         tap_line(w, "gps", 1'000'000'000, "1000000000,7", "pps.csv");
         tap_line(w, "gps", 1'100'000'000, kLines[0]);
         tap_line(w, "gps", 1'150'000'000, kLines[1]);

@@ -1,0 +1,87 @@
+#include "drivers/wifi/monitor_frame.hpp"
+
+#include <zlib.h>
+
+#include "drivers/wifi/beacon.hpp"
+#include "drivers/wifi/le_bytes.hpp"
+#include "drivers/wifi/radiotap.hpp"
+
+namespace seampos::drivers::wifi {
+
+namespace {
+
+constexpr std::size_t kFcsLength = 4;
+
+// The 802.11 FCS is the IEEE CRC-32 of the MPDU, sent least significant byte first.
+bool fcs_matches(std::span<const std::uint8_t> mpdu_with_fcs) {
+    const std::size_t body = mpdu_with_fcs.size() - kFcsLength;
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), mpdu_with_fcs.data(), static_cast<uInt>(body));
+    return static_cast<std::uint32_t>(crc) == le32(mpdu_with_fcs, body);
+}
+
+hal::WifiBeacon to_beacon(const Radiotap& rt, const BeaconFrame& b, hal::MonoTime t_rx,
+                          const std::string& device) {
+    hal::WifiBeacon out;
+    out.device = device;
+    out.t_rx = t_rx;
+    out.bssid = b.bssid;
+    out.ssid = b.ssid.value_or(std::string());
+    out.tsf_us = b.tsf_us;
+    out.beacon_interval_tu = b.beacon_interval_tu;
+    out.capability = b.capability;
+    out.sequence = b.sequence();
+    out.rx_tsft_us = rt.tsft_us;
+    out.rx_timestamp = rt.timestamp;
+    if (rt.channel_freq_mhz) out.freq_mhz = *rt.channel_freq_mhz;
+    if (rt.dbm_antsignal) out.signal_dbm = *rt.dbm_antsignal;
+    if (rt.rate_500kbps) out.rate_mbps = *rt.rate_500kbps * 0.5;
+    out.tx_time_ap_ns = b.tx_time_ap_ns;
+    out.ds_channel = b.ds_channel;
+    return out;
+}
+
+}  // namespace
+
+std::optional<hal::WifiBeacon> decode_monitor_frame(std::span<const std::uint8_t> frame,
+                                                    hal::MonoTime t_rx, const std::string& device,
+                                                    FrameCounters& counters) {
+    ++counters.frames;
+    const RadiotapResult rt = decode_radiotap(frame);
+    if (!rt.ok()) {
+        ++counters.bad_radiotap;
+        return std::nullopt;
+    }
+    std::span<const std::uint8_t> mpdu = frame.subspan(rt.header.length);
+    if (rt.header.bad_fcs()) {
+        ++counters.bad_fcs;
+        return std::nullopt;
+    }
+    if (rt.header.fcs_at_end()) {
+        if (mpdu.size() < kFcsLength) {
+            ++counters.truncated;
+            return std::nullopt;
+        }
+        // A frame cut short (snap length, a short read) fails here too: counted as bad FCS.
+        if (!fcs_matches(mpdu)) {
+            ++counters.bad_fcs;
+            return std::nullopt;
+        }
+        mpdu = mpdu.first(mpdu.size() - kFcsLength);
+    }
+    const BeaconResult b = decode_beacon(mpdu);
+    if (b.status == BeaconStatus::NotBeacon) {
+        ++counters.not_beacon;
+        return std::nullopt;
+    }
+    if (!b.ok()) {
+        ++counters.truncated;
+        return std::nullopt;
+    }
+    if (b.beacon.tx_time_ie == TxTimeIe::BadLength || b.beacon.tx_time_ie == TxTimeIe::BadVersion) {
+        ++counters.bad_vendor_ie;
+    }
+    ++counters.beacons;
+    return to_beacon(rt.header, b.beacon, t_rx, device);
+}
+
+}  // namespace seampos::drivers::wifi

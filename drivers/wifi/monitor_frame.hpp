@@ -1,0 +1,30 @@
+// One frame as a monitor interface delivers it (radiotap header + 802.11 frame)
+// to a WifiBeacon. Pure: the live AF_PACKET source, the pcap replay and the fuzz
+// target all call this. Frames that are not beacons, or are truncated or
+// inconsistent, give nothing and are counted by reason.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "hal/wifi.hpp"
+
+namespace seampos::drivers::wifi {
+
+struct FrameCounters {
+    std::uint64_t frames = 0;
+    std::uint64_t beacons = 0;
+    std::uint64_t not_beacon = 0;     // a valid frame of another type/subtype
+    std::uint64_t bad_radiotap = 0;   // truncated header, bad version/length, misaligned field past the end
+    std::uint64_t truncated = 0;      // 802.11 header, fixed fields or an IE run past the end
+    std::uint64_t bad_fcs = 0;        // radiotap says the frame failed its FCS check
+    std::uint64_t bad_vendor_ie = 0;  // a seampos vendor IE with the wrong length or version (beacon kept)
+};
+
+std::optional<hal::WifiBeacon> decode_monitor_frame(std::span<const std::uint8_t> frame,
+                                                    hal::MonoTime t_rx, const std::string& device,
+                                                    FrameCounters& counters);
+
+}  // namespace seampos::drivers::wifi

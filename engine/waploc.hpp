@@ -1,0 +1,189 @@
+// engine/waploc: locating one access point from pseudoranges taken where a
+// device had a GNSS fix (thesis §4.4, eq 4.1-4.3, App A.3), jointly with the
+// AP clock's bias and drift:
+//     p_i = c·(T_rx,i − t_tx,i) = ‖x_rx,i − x_ap‖ + b0 + b1·(t_i − t0) + n_i
+// T_rx in UTC (the device's ClockMapper), t_tx in the AP clock. Weighted,
+// robust (IRLS Huber then Cauchy) Levenberg-Marquardt with fixed-size Eigen
+// types; reference positions selected by HDOP ("dynamic replacement"); clock
+// windows with the previous window's position carried as a prior (continual
+// refinement). Pure and deterministic; see docs/waploc.md.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hal/time.hpp"
+
+namespace seampos::engine {
+
+// One beacon heard at a known (GNSS-fixed) receiver position.
+struct ApObservation {
+    std::string device;                  // references never merge across devices
+    hal::UtcTime t_rx_utc;               // receive time mapped to UTC
+    double t_rx_sigma_ns = 0.0;          // the mapper's 1σ
+    std::int64_t t_tx_ap_ns = 0;         // transmit time in the AP clock
+    double tx_sigma_ns = 1.0;            // its 1σ (1000/√12 for a 1 µs TSF)
+    Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();            // the fix
+    Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();   // its covariance
+};
+
+enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
+enum class ReferencePolicy : std::uint8_t {
+    KeepFirst,      // the first max_references positions, later ones ignored (thesis Tests 1-2)
+    ReplaceByHdop,  // dynamic replacement: a new position replaces one only if HDOP improves
+};
+
+struct ApLocatorConfig {
+    std::size_t max_references = 8;
+    ReferencePolicy policy = ReferencePolicy::ReplaceByHdop;
+    std::size_t max_pseudoranges_per_reference = 16;  // the latest ones are kept
+    double merge_radius_m = 0.5;         // same device within this: the same reference position
+    double min_reference_spacing_m = 0.0;  // closer (but beyond merge) to a reference: dropped
+    double clock_window_s = 0.0;         // > 0: a fresh clock model every this many s (Tests 3-4: 10)
+    double max_prior_hdop = 4.0;         // a window closes only with a solution this good
+    double min_cross_spread_m = 2.0;     // (and, without a prior, references this far off their line)...
+    double max_window_factor = 3.0;      // ...or once it is this many clock_window_s long
+    bool allow_3d = false;               // solve the AP height too when the geometry allows
+    double min_vertical_spread_m = 3.0;  // reference heights must span this for 3D
+    double assumed_up_m = 0.0;           // 2D: AP height relative to the references' mean height
+    double assumed_up_sigma_m = 3.0;     // its 1σ, reported in cov_enu_m2
+    RobustLoss loss = RobustLoss::Cauchy;
+    double huber_k = 1.345;              // in σ (95% efficiency under Gaussian noise)
+    double cauchy_c = 2.3849;            // in σ (95% efficiency under Gaussian noise)
+    double outlier_sigma = 3.0;          // |residual| above this many σ at the solution: outlier
+    int max_iterations = 50;
+    double tolerance_m = 1e-4;           // step size at convergence
+};
+
+// The solution of one AP.
+struct ApSolution {
+    bool valid = false;
+    bool three_d = false;
+    Eigen::Vector3d ap_enu_m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Zero();   // 2D: up variance assumed
+    Eigen::Matrix4d cov_state = Eigen::Matrix4d::Zero();    // [east, north, b0, b1] (m², m²/s, m²/s²)
+    // Clock: b(t) = b0_m + b1_mps·(t − t0) is c × (UTC − AP clock − bias_anchor_ns).
+    hal::UtcTime t0_utc;
+    std::int64_t bias_anchor_ns = 0;
+    double b0_m = 0.0;
+    double b1_mps = 0.0;
+    double hdop = 0.0;                   // geometry only: unit-σ (HᵀH)⁻¹, H rows [losᵀ(e,n), 1]
+    double residual_rms_m = 0.0;         // unweighted, all pseudoranges of the window
+    std::size_t reference_count = 0;
+    std::size_t pseudorange_count = 0;
+    std::size_t outlier_count = 0;
+    int iterations = 0;
+    bool converged = false;
+    bool used_prior = false;             // a previous window's position entered as a prior
+    double cost = 0.0;                   // final robust cost (Σρ(r/σ) + prior term)
+    double cross_spread_m = 0.0;         // RMS spread of the references across their main line
+
+    // UTC − AP clock at t in ns (whole + fraction), from the fitted clock model.
+    double offset_rel_ns(hal::UtcTime t) const;  // relative to bias_anchor_ns
+};
+
+struct ApLocatorCounters {
+    std::uint64_t observations = 0;
+    std::uint64_t references_added = 0;
+    std::uint64_t references_replaced = 0;
+    std::uint64_t references_declined = 0;  // would not have improved HDOP / policy full
+    std::uint64_t too_close = 0;            // within min_reference_spacing_m of a reference
+    std::uint64_t windows = 0;
+    std::uint64_t solves = 0;
+    std::uint64_t failed_solves = 0;
+};
+
+// The pseudorange model and its Jacobian, for the tests. State 2D: [e, n, b0, b1]
+// with the AP height fixed at ap_up_m; 3D: [e, n, u, b0, b1]. t_s = t − t0.
+namespace waploc_model {
+double pseudorange(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m, double t_s);
+Eigen::RowVector4d jacobian(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m,
+                            double t_s);
+using State3 = Eigen::Matrix<double, 5, 1>;
+double pseudorange3(const State3& x, const Eigen::Vector3d& rx_m, double t_s);
+Eigen::Matrix<double, 1, 5> jacobian3(const State3& x, const Eigen::Vector3d& rx_m, double t_s);
+}  // namespace waploc_model
+
+// HDOP of reference positions seen from an AP at ap_m (2D position + bias,
+// unit σ; App A.3). +infinity when singular (fewer than 3 or collinear along the view).
+double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen::Vector3d& ap_m);
+
+// A window's pseudorange, relative to the window's anchor so doubles stay small.
+struct ApPseudorange {
+    std::int64_t t_rx_ns = 0;     // UTC
+    double p_rel_m = 0.0;         // c·((T_rx − t_tx) − anchor_ns)
+    double timing_var_m2 = 0.0;   // c²·(σ_rx² + σ_tx²)
+};
+
+// One reference position (one GNSS fix of one device) and the pseudoranges taken there.
+struct ApReference {
+    std::string device;
+    Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();
+    std::vector<ApPseudorange> pseudoranges;
+};
+
+struct ApPositionPrior {
+    Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cov_m2 = Eigen::Matrix3d::Identity();
+    bool three_d = false;  // false: only the east/north block carries information
+};
+
+struct ApDriftPrior {
+    double b1_mps = 0.0;
+    double sigma_mps = 0.0;
+};
+
+struct ApSolveInput {
+    std::vector<ApReference> references;
+    hal::UtcTime t0_utc;                    // the window's epoch (t in b1·(t − t0))
+    std::int64_t anchor_ns = 0;             // the window's anchor of T_rx − t_tx
+    std::optional<ApPositionPrior> prior;
+    std::optional<ApDriftPrior> drift;
+    std::optional<Eigen::Vector3d> initial_ap_m;  // else the references' centroid
+};
+
+// One robust LM solve of a window (what ApLocator runs on every change).
+ApSolution solve_ap(const ApSolveInput& input, const ApLocatorConfig& config);
+
+class ApLocator {
+public:
+    explicit ApLocator(ApLocatorConfig config = {});
+
+    // Adds one pseudorange and re-solves when the reference set changed or the
+    // pseudorange joined an existing reference. Returns the current solution.
+    const ApSolution& add(const ApObservation& obs);
+    // A prior on the clock drift (e.g. from engine/sync's rate: b1 = c·rate),
+    // used in the current and later windows until cleared.
+    void set_drift_prior(double b1_mps, double sigma_mps);
+    void clear_drift_prior() { drift_prior_.reset(); }
+    void start_new_window();  // on demand (e.g. a requested AP re-sync)
+
+    const ApSolution& solution() const { return solution_; }
+    const ApLocatorCounters& counters() const { return counters_; }
+    const ApLocatorConfig& config() const { return config_; }
+    std::vector<Eigen::Vector3d> reference_positions() const;
+    const std::vector<ApReference>& references() const { return refs_; }
+
+private:
+    void maybe_close_window(std::int64_t t_ns);
+    bool window_solution_good() const;
+    bool place(const ApObservation& obs, const ApPseudorange& pr);
+    bool offer_reference(ApReference ref);
+    void solve();
+
+    ApLocatorConfig config_;
+    ApLocatorCounters counters_;
+    ApSolution solution_;
+    std::vector<ApReference> refs_;
+    std::optional<ApPositionPrior> prior_;
+    std::optional<ApDriftPrior> drift_prior_;
+    bool window_open_ = false;
+    std::int64_t t0_ns_ = 0;
+    std::int64_t anchor_ns_ = 0;
+};
+
+}  // namespace seampos::engine

@@ -1,0 +1,6 @@
+# engine/sync, engine/allan, engine/waploc, engine/wifi_position (issue #5; docs/sync.md, docs/waploc.md)
+target_sources(seampos_engine PRIVATE
+    ${CMAKE_CURRENT_LIST_DIR}/allan.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/sync.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/waploc.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp)
