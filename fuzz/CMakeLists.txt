@@ -2,8 +2,12 @@
 # seeded from its corpus folder.
 set(SEAMPOS_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest")
 
+# Every target joins `fuzz_all`, which the fuzz build preset builds (nothing else
+# of the project is needed to fuzz).
+add_custom_target(fuzz_all)
 function(seampos_fuzz_target name)
     add_executable(${name} ${name}.cpp)
+    add_dependencies(fuzz_all ${name})
     target_link_libraries(${name} PRIVATE ${ARGN} seampos_warnings)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})

@@ -7,7 +7,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
   # libraries the engine, drivers and daemon link
-  libeigen3-dev libbluetooth-dev libnl-3-dev libnl-genl-3-dev libgpiod-dev
+  libeigen3-dev libbluetooth-dev libnl-3-dev libnl-genl-3-dev zlib1g-dev libgpiod-dev
   libgps-dev libgtest-dev libgmock-dev nlohmann-json3-dev libtomlplusplus-dev
   libcli11-dev libspdlog-dev libfmt-dev libgeographiclib-dev libsystemd-dev
   libsqlite3-dev libpcap-dev libsodium-dev libbenchmark-dev pps-tools

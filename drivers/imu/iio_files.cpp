@@ -1,4 +1,5 @@
 #include "drivers/imu/iio_files.hpp"
+#include "drivers/parse_number.hpp"
 
 #include <charconv>
 #include <fstream>
@@ -26,13 +27,6 @@ void read_level(const std::filesystem::path& dir, const std::string& prefix, Iio
         text.resize(static_cast<std::size_t>(in.gcount()));
         out[prefix + name] = std::move(text);
     }
-}
-
-template <class T>
-bool parse_whole(std::string_view s, T& out) {
-    if (s.empty()) return false;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-    return r.ec == std::errc{} && r.ptr == s.data() + s.size();
 }
 
 }  // namespace

@@ -1,19 +1,9 @@
 #include "drivers/pps/pps_csv.hpp"
+#include "drivers/parse_number.hpp"
 
 #include <charconv>
 
 namespace seampos::drivers::pps {
-
-namespace {
-
-template <class T>
-bool parse_whole(std::string_view s, T& out) {
-    if (s.empty()) return false;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-    return r.ec == std::errc{} && r.ptr == s.data() + s.size();
-}
-
-}  // namespace
 
 std::string format_pps_row(const hal::PpsEdge& edge) {
     return std::to_string(hal::to_ns(edge.t_assert)) + "," + std::to_string(edge.sequence);

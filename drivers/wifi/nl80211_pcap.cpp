@@ -59,41 +59,6 @@ std::vector<std::uint8_t> ftm_pcap_packet(std::span<const std::uint8_t> message)
     return out;
 }
 
-FtmPcapWriter::FtmPcapWriter(const std::filesystem::path& file) {
-    pcap_ = pcap_open_dead_with_tstamp_precision(kLinktypeNetlink, 65535, PCAP_TSTAMP_PRECISION_NANO);
-    if (pcap_ == nullptr) throw std::runtime_error("pcap_open_dead failed");
-    dumper_ = pcap_dump_open(pcap_, file.c_str());
-    if (dumper_ == nullptr) {
-        const std::string why = pcap_geterr(pcap_);
-        pcap_close(pcap_);
-        pcap_ = nullptr;
-        throw std::runtime_error("cannot write " + file.string() + ": " + why);
-    }
-}
-
-FtmPcapWriter::~FtmPcapWriter() { close(); }
-
-void FtmPcapWriter::write(std::int64_t t_mono_ns, std::span<const std::uint8_t> message) {
-    if (dumper_ == nullptr) throw std::logic_error("FtmPcapWriter: write after close");
-    const std::vector<std::uint8_t> packet = ftm_pcap_packet(message);
-    pcap_pkthdr h{};
-    h.ts.tv_sec = static_cast<time_t>(t_mono_ns / 1'000'000'000);
-    h.ts.tv_usec = static_cast<suseconds_t>(t_mono_ns % 1'000'000'000);  // ns: the dumper is nano
-    h.caplen = h.len = static_cast<bpf_u_int32>(packet.size());
-    pcap_dump(reinterpret_cast<u_char*>(dumper_), &h, packet.data());
-}
-
-void FtmPcapWriter::close() {
-    if (dumper_ != nullptr) {
-        pcap_dump_close(dumper_);
-        dumper_ = nullptr;
-    }
-    if (pcap_ != nullptr) {
-        pcap_close(pcap_);
-        pcap_ = nullptr;
-    }
-}
-
 namespace {
 
 struct PcapCloser {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "drivers/pcap_writer.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"
 
 struct pcap;
@@ -36,17 +37,16 @@ std::vector<std::uint8_t> ftm_pcap_packet(std::span<const std::uint8_t> message)
 
 class FtmPcapWriter {
 public:
-    explicit FtmPcapWriter(const std::filesystem::path& file);  // throws std::runtime_error
-    ~FtmPcapWriter();
-    FtmPcapWriter(const FtmPcapWriter&) = delete;
-    FtmPcapWriter& operator=(const FtmPcapWriter&) = delete;
+    explicit FtmPcapWriter(const std::filesystem::path& file)  // throws std::runtime_error
+        : file_(file, kLinktypeNetlink) {}
     // One netlink message received at t_mono_ns (>= 0).
-    void write(std::int64_t t_mono_ns, std::span<const std::uint8_t> message);
-    void close();
+    void write(std::int64_t t_mono_ns, std::span<const std::uint8_t> message) {
+        file_.write(t_mono_ns, ftm_pcap_packet(message));
+    }
+    void close() { file_.close(); }
 
 private:
-    pcap* pcap_ = nullptr;
-    pcap_dumper* dumper_ = nullptr;
+    PcapFileWriter file_;
 };
 
 struct FtmPcapCounters {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "support/shared_data.hpp"
-#include "tools/sim/wifi_pcap.hpp"
+#include "drivers/pcap_writer.hpp"
 #include "tools/sim/wifi_sim.hpp"
 #include "tools/sim/world.hpp"
 
@@ -127,7 +127,7 @@ std::uint64_t le(const std::string& b, std::size_t at, int n) {
 
 TEST(WifiPcap, LibpcapFileHasNanosecondMagicAndRadiotapLinkType) {
     const fs::path d = temp_dir("magic");
-    PcapWriter w(d / "x.pcap");
+    drivers::PcapFileWriter w(d / "x.pcap", drivers::kLinktypeRadiotap);
     const std::vector<std::uint8_t> frame = encode_frame(RadiotapFields{}, BeaconFields{});
     w.write(12'345'678'901'234'567, frame);
     const auto size = w.close();

@@ -5,7 +5,7 @@
 #include "drivers/replay/replay_source.hpp"
 #include "replay/support.hpp"
 #include "tools/sim/wifi_frame.hpp"
-#include "tools/sim/wifi_pcap.hpp"
+#include "drivers/pcap_writer.hpp"
 
 namespace seampos {
 namespace {
@@ -35,7 +35,7 @@ protected:
                          R"("devices":[{"id":"d","streams":["pps.csv","wifi.pcap"]}]})");
         test::write_file(dir_ / "d" / "pps.csv",
                          "t_assert_ns,sequence\n" + std::to_string(2 * kS) + ",1\n" + std::to_string(3 * kS) + ",2\n");
-        sim::PcapWriter w(dir_ / "d" / "wifi.pcap");
+        drivers::PcapFileWriter w(dir_ / "d" / "wifi.pcap", drivers::kLinktypeRadiotap);
         w.write(1 * kS + 5, beacon_frame(1, 111));
         w.write(2 * kS + 7, beacon_frame(2, 222));
         auto bad = beacon_frame(3, 333);

@@ -9,7 +9,7 @@
 
 #include "tools/sim/core_random.hpp"
 #include "tools/sim/scenario.hpp"
-#include "tools/sim/wifi_pcap.hpp"
+#include "drivers/pcap_writer.hpp"
 
 namespace seampos::sim {
 
@@ -183,7 +183,7 @@ std::vector<BeaconRx> WifiSimulator::receive(std::size_t device) const {
 std::vector<StreamWritten> WifiSimulator::write_device(std::size_t device, const std::filesystem::path& device_dir) {
     if (!world_.scenario().wifi.enabled || !world_.device(device).has_wifi) return {};
     const std::vector<BeaconRx> rx = receive(device);
-    PcapWriter pcap(device_dir / "wifi.pcap");
+    drivers::PcapFileWriter pcap(device_dir / "wifi.pcap", drivers::kLinktypeRadiotap);
     for (const BeaconRx& r : rx) pcap.write(r.pcap_ns, encode_frame(r.radiotap, beacon_fields(r.ap, r.beacon)));
     const std::uint64_t records = pcap.records();
     const std::uint64_t bytes = pcap.close();

@@ -1,14 +1,14 @@
-#include "tools/sim/wifi_pcap.hpp"
+#include "drivers/pcap_writer.hpp"
 
 #include <pcap/pcap.h>
 
 #include <stdexcept>
 #include <string>
 
-namespace seampos::sim {
+namespace seampos::drivers {
 
-PcapWriter::PcapWriter(const std::filesystem::path& file) : file_(file) {
-    pcap_ = pcap_open_dead_with_tstamp_precision(DLT_IEEE802_11_RADIO, 65535, PCAP_TSTAMP_PRECISION_NANO);
+PcapFileWriter::PcapFileWriter(const std::filesystem::path& file, int linktype) : file_(file) {
+    pcap_ = pcap_open_dead_with_tstamp_precision(linktype, 65535, PCAP_TSTAMP_PRECISION_NANO);
     if (pcap_ == nullptr) throw std::runtime_error("pcap_open_dead failed");
     dumper_ = pcap_dump_open(pcap_, file.c_str());
     if (dumper_ == nullptr) {
@@ -19,15 +19,15 @@ PcapWriter::PcapWriter(const std::filesystem::path& file) : file_(file) {
     }
 }
 
-PcapWriter::~PcapWriter() {
+PcapFileWriter::~PcapFileWriter() {
     try {
         close();
     } catch (...) {  // a destructor must not throw; close() is called explicitly where it matters
     }
 }
 
-void PcapWriter::write(std::int64_t t_ns, std::span<const std::uint8_t> frame) {
-    if (dumper_ == nullptr) throw std::logic_error("PcapWriter::write after close");
+void PcapFileWriter::write(std::int64_t t_ns, std::span<const std::uint8_t> frame) {
+    if (dumper_ == nullptr) throw std::logic_error("PcapFileWriter::write after close");
     if (t_ns < 0) throw std::invalid_argument("pcap record time before the epoch");
     pcap_pkthdr header{};
     // With nanosecond precision libpcap stores tv_usec as nanoseconds.
@@ -39,7 +39,7 @@ void PcapWriter::write(std::int64_t t_ns, std::span<const std::uint8_t> frame) {
     ++records_;
 }
 
-std::uint64_t PcapWriter::close() {
+std::uint64_t PcapFileWriter::close() {
     if (dumper_ != nullptr) {
         const bool flushed = pcap_dump_flush(dumper_) == 0;
         pcap_dump_close(dumper_);
@@ -53,4 +53,4 @@ std::uint64_t PcapWriter::close() {
     return ec ? 0 : static_cast<std::uint64_t>(size);
 }
 
-}  // namespace seampos::sim
+}  // namespace seampos::drivers
