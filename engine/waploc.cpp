@@ -192,7 +192,8 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     }
     if (in.prior) {
         const int k = (N == 5 && in.prior->three_d) ? 3 : 2;
-        const Eigen::MatrixXd info = in.prior->cov_m2.topLeftCorner(k, k).inverse();
+        const Eigen::MatrixXd cov = in.prior->cov_m2.topLeftCorner(k, k);
+        const Eigen::MatrixXd info = cov.ldlt().solve(Eigen::MatrixXd::Identity(k, k));
         pb.prior_info.topLeftCorner(k, k) = info;
         for (int i = 0; i < k; ++i) pb.prior_mean(i) = in.prior->enu_m(i);
     }

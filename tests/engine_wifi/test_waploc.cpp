@@ -2,6 +2,7 @@
 // NLOS, HDOP, dynamic replacement, windows with a prior, 3D, determinism.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
 #include <numbers>
@@ -259,7 +260,8 @@ TEST(Waploc, ClockWindowsCarryThePositionAsPrior) {
     EXPECT_TRUE(loc.solution().used_prior);
     const Eigen::Vector2d e = (loc.solution().ap_enu_m - w.ap).head<2>();
     EXPECT_LT(e.norm(), 8.0);  // the first window alone is ambiguous by ~30 m (its mirror)
-    EXPECT_LT(e.dot(loc.solution().cov_enu_m2.topLeftCorner<2, 2>().inverse() * e), 16.0);
+    const Eigen::Matrix2d cov = loc.solution().cov_enu_m2.topLeftCorner<2, 2>();
+    EXPECT_LT(e.dot(cov.ldlt().solve(e)), 16.0);
 }
 
 TEST(Waploc, SolvesHeightWhenTheReferencesSpanIt) {

@@ -161,7 +161,8 @@ TEST(WriterPcap, PacketsAPcapCannotHoldAreDropped) {
     const std::vector<char> huge(kPcapSnapLen + 1, 'x');
     w.on_raw("d0", kWifiPcapStream, hal::mono_from_ns(kT0), huge);
     // Two messages in one record (a whole recv() batch) and a runt.
-    auto two = nl::message_bytes(nl::build_family_announcement(0x21).get());
+    const auto announcement = nl::build_family_announcement(0x21);  // owns the bytes `two` views
+    const auto two = nl::message_bytes(announcement.get());
     std::vector<std::uint8_t> batch(two.begin(), two.end());
     batch.insert(batch.end(), two.begin(), two.end());
     w.on_raw("d0", kFtmPcapStream, hal::mono_from_ns(kT0), chars(batch));

@@ -100,7 +100,7 @@ GnssEpochError GnssErrorProcess::step(const Sky& sky, double t_s, const GnssZone
     }
     last_t_s_ = t_s;
     const auto h = sky.geometry(t_s);
-    const Eigen::Matrix4d q = (h.transpose() * h).inverse();
+    const Eigen::Matrix4d q = (h.transpose() * h).ldlt().solve(Eigen::Matrix4d::Identity());
     GnssEpochError e = epoch_statistics(q, zone.uere_m);
     const Eigen::VectorXd eps = Eigen::Map<const Eigen::VectorXd>(z_.data(), static_cast<Eigen::Index>(z_.size())) * zone.uere_m;
     const Eigen::Vector4d dx = q * h.transpose() * eps;
