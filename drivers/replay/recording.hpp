@@ -155,7 +155,8 @@ std::optional<std::string> pcap_record(hal::MonoTime t_rx, std::span<const std::
 
 // The recorder: seamposd --record DIR. Buffers records per file and appends them on
 // flush() (and whenever a buffer passes kFlushBytes), so a killed daemon loses at
-// most what was not flushed; every file always ends on a whole record.
+// most what was not flushed. Every write(2) holds whole records; only SIGKILL inside
+// a multi-page write can cut a file's last record, which readers drop as a torn tail.
 class RecordingWriter final : public hal::RawTap {
 public:
     static constexpr std::size_t kFlushBytes = 64 * 1024;

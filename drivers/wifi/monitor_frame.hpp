@@ -19,7 +19,7 @@ struct FrameCounters {
     std::uint64_t not_beacon = 0;     // a valid frame of another type/subtype
     std::uint64_t bad_radiotap = 0;   // truncated header, bad version/length, misaligned field past the end
     std::uint64_t truncated = 0;      // 802.11 header, fixed fields or an IE run past the end
-    std::uint64_t bad_fcs = 0;        // radiotap says the frame failed its FCS check
+    std::uint64_t bad_fcs = 0;        // radiotap flags a bad FCS, or the CRC-32 we check does not match
     std::uint64_t bad_vendor_ie = 0;  // a seampos vendor IE with the wrong length or version (beacon kept)
 };
 
