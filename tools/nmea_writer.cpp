@@ -46,9 +46,10 @@ std::string date_field(std::int64_t utc_ns) {
     using namespace std::chrono;
     const auto days = floor<std::chrono::days>(sys_time<nanoseconds>(nanoseconds(utc_ns)));
     const year_month_day ymd{days};
-    char buf[8];
+    char buf[16];
+    const int yy = (static_cast<int>(ymd.year()) % 100 + 100) % 100;  // also for years before 0
     std::snprintf(buf, sizeof buf, "%02u%02u%02d", static_cast<unsigned>(ymd.day()),
-                  static_cast<unsigned>(ymd.month()), static_cast<int>(ymd.year()) % 100);
+                  static_cast<unsigned>(ymd.month()), yy);
     return buf;
 }
 
