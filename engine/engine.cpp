@@ -16,7 +16,7 @@ std::optional<Geodetic> geodetic_of(const hal::GnssFix& g) {
 
 }  // namespace
 
-Engine::Engine(EngineConfig config) : config_(config), arbiter_(config.gnss) {
+Engine::Engine(EngineConfig config) : config_(config), arbiter_(config.gnss), wifi_(config.wifi) {
     if (config_.origin) frame_.emplace(*config_.origin);
 }
 
@@ -77,6 +77,12 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
     ++counters_.fixes;
     publish_fix(*fix);
     return fix;
+}
+
+std::vector<Fix> Engine::take_module_fixes() {
+    std::vector<Fix> out;
+    out.swap(module_fixes_);
+    return out;
 }
 
 void Engine::publish_fix(const Fix& fix) {

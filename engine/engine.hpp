@@ -14,6 +14,7 @@
 #include "engine/frame.hpp"
 #include "engine/peer.hpp"
 #include "engine/time.hpp"
+#include "engine/wifi_chain.hpp"
 #include "hal/measurement.hpp"
 
 namespace seampos::engine {
@@ -22,6 +23,7 @@ struct EngineConfig {
     std::optional<Geodetic> origin;  // local frame anchor; first good fix when empty
     GnssErrorModel gnss;
     ClockMapperConfig time;          // every device's monotonic → UTC mapper (docs/time.md)
+    WifiChainConfig wifi;            // AP sync, AP location, WiFi positioning (docs/wifi-chain.md)
 };
 
 struct EngineCounters {
@@ -55,6 +57,14 @@ public:
     void set_peer_link(PeerLink* link) { peer_link_ = link; }
     // A peer's message, from the link. Keeps the newest GNSS fix of each peer.
     void on_peer_message(const PeerMessage& message) override;
+    // The WiFi module: AP map, per-AP sync and locator, counters.
+    const WifiChain& wifi() const { return wifi_; }
+    // A stored AP (the daemon's map at start-up); see WifiChain::load_ap.
+    void load_ap(const StoredAp& stored) { wifi_.load_ap(stored); }
+    // Every fix any module produced since the last call, published or not, in
+    // order (eval scores each module; on_measurement returns the published one).
+    std::vector<Fix> take_module_fixes();
+
     // The latest GNSS fix of every peer heard from, by sender id.
     const std::map<std::string, PeerGnssFix>& peer_fixes() const { return peer_fixes_; }
 
@@ -73,6 +83,8 @@ private:
     std::uint64_t peer_sequence_ = 0;
     std::map<std::string, std::uint64_t> peer_last_sequence_;  // by sender
     std::map<std::string, PeerGnssFix> peer_fixes_;
+    WifiChain wifi_;
+    std::vector<Fix> module_fixes_;
 };
 
 }  // namespace seampos::engine

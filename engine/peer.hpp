@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <variant>
@@ -27,13 +28,30 @@ struct PeerGnssFix {
     Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Zero();
 };
 
+// One beacon a peer heard while it had a GNSS fix: a pseudorange for every
+// engine locating that AP (thesis §4.4 multi-device: peers' reference positions).
+// The position is the peer's fix interpolated to the receive time, in WGS84.
+struct PeerApObservation {
+    std::array<std::uint8_t, 6> bssid{};
+    hal::UtcTime t_rx_utc;            // receive time in UTC
+    double t_rx_sigma_ns = 0.0;
+    std::int64_t t_tx_ap_ns = 0;      // transmit time in the AP clock
+    double tx_sigma_ns = 0.0;
+    double lat_deg = 0.0;
+    double lon_deg = 0.0;
+    double h_m = 0.0;                 // above the WGS84 ellipsoid
+    Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Zero();
+    std::int64_t reference_utc_ns = 0;  // the fix epoch this observation belongs to
+    Eigen::Vector3d offset_enu_m = Eigen::Vector3d::Zero();  // receive position − fix position
+};
+
 // One message on the link. Later kinds (time offsets, ranges, AP map entries)
 // join the variant; a receiver ignores kinds it does not know.
 struct PeerMessage {
     std::uint16_t version = kPeerMessageVersion;
     std::string sender;          // the sending device's id
     std::uint64_t sequence = 0;  // per sender, from 1, strictly increasing (replay guard)
-    std::variant<PeerGnssFix> body;
+    std::variant<PeerGnssFix, PeerApObservation> body;
 };
 
 // The sending end: an engine publishes what its peers should know.

@@ -480,7 +480,7 @@ bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
             return false;
         }
     }
-    return offer_reference({obs.device, obs.rx_enu_m, obs.rx_cov_enu_m2, {pr}});
+    return offer_reference({obs.device, obs.reference_utc_ns, obs.rx_enu_m, obs.rx_cov_enu_m2, {pr}});
 }
 
 // Dynamic replacement (thesis §4.4.2): with the set full, the new position
@@ -543,5 +543,9 @@ void ApLocator::solve() {
     }
     solution_ = std::move(s);
 }
+
+void ApLocator::set_position_prior(const ApPositionPrior& prior) { prior_ = prior; }
+
+std::optional<double> ApLocator::position_bound_m(const Eigen::Vector3d&) const { return std::nullopt; }
 
 }  // namespace seampos::engine

@@ -28,6 +28,12 @@ struct ApObservation {
     double tx_sigma_ns = 1.0;            // its 1σ (1000/√12 for a 1 µs TSF)
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();            // the fix
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();   // its covariance
+    // The fix epoch: observations of one device with the same epoch share one
+    // reference. Without it, observations within merge_radius_m share one.
+    std::optional<std::int64_t> reference_utc_ns;
+    // Where the receiver was relative to the fix (the motion between fixes,
+    // interpolated): the model uses rx_enu_m + rx_offset_m, the error stays common.
+    Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();
 };
 
 enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
@@ -116,11 +122,13 @@ struct ApPseudorange {
     std::int64_t t_rx_ns = 0;     // UTC
     double p_rel_m = 0.0;         // c·((T_rx − t_tx) − anchor_ns)
     double timing_var_m2 = 0.0;   // c²·(σ_rx² + σ_tx²)
+    Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();  // receiver − reference position
 };
 
 // One reference position (one GNSS fix of one device) and the pseudoranges taken there.
 struct ApReference {
     std::string device;
+    std::optional<std::int64_t> epoch_utc_ns;  // the fix epoch, when the observations named one
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();
     std::vector<ApPseudorange> pseudoranges;
@@ -161,6 +169,14 @@ public:
     void set_drift_prior(double b1_mps, double sigma_mps);
     void clear_drift_prior() { drift_prior_.reset(); }
     void start_new_window();  // on demand (e.g. a requested AP re-sync)
+    // A known position (e.g. a stored map entry) as the prior of the current and
+    // later windows; the solution reports it until a window solves.
+    void set_position_prior(const ApPositionPrior& prior);
+    // The Cramér-Rao bound on the AP's horizontal position for the current
+    // window's references and prior, at the true position: √(trace of the
+    // east/north block of (HᵀWH + prior)⁻¹) with the solver's weights and clock
+    // columns. nullopt without references or when singular.
+    std::optional<double> position_bound_m(const Eigen::Vector3d& ap_true_enu_m) const;
 
     const ApSolution& solution() const { return solution_; }
     const ApLocatorCounters& counters() const { return counters_; }

@@ -3,4 +3,5 @@ target_sources(seampos_engine PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/allan.cpp
     ${CMAKE_CURRENT_LIST_DIR}/sync.cpp
     ${CMAKE_CURRENT_LIST_DIR}/waploc.cpp
-    ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp)
+    ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/wifi_chain.cpp)

@@ -1,0 +1,167 @@
+// engine/wifi_chain: the WiFi module of the engine. It turns beacons (and FTM
+// ranges) into the AP map and, from the map, into device fixes:
+//   beacon → receive time in UTC (radiotap timestamp or kernel time through
+//   the device's ClockMapper) → per-AP clock sync (engine/sync) → pseudorange
+//   at the device's GNSS position (own fixes, and peers' observations over the
+//   peer link) → per-AP locator (engine/waploc) → AP map record;
+//   synced ranges to located APs → device position (engine/wifi_position).
+// Pure and deterministic like the rest of engine/; see docs/wifi-chain.md.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/fix.hpp"
+#include "engine/frame.hpp"
+#include "engine/peer.hpp"
+#include "engine/sync.hpp"
+#include "engine/time.hpp"
+#include "engine/waploc.hpp"
+#include "engine/wifi_position.hpp"
+#include "hal/wifi.hpp"
+
+namespace seampos::engine {
+
+// Which clock the radiotap timestamp field (22) counts in.
+enum class RxTimestampClock : std::uint8_t {
+    Auto,       // UTC when within 10 ms of the mapped kernel time, monotonic when within
+                // 10 ms of the kernel time itself, else not used (the radio's own clock)
+    Utc,        // a GNSS-disciplined radio (the thesis's phone; the simulator's thesis model)
+    Monotonic,  // the host's CLOCK_MONOTONIC
+    Ignore,     // always the kernel receive time
+};
+const char* to_string(RxTimestampClock c);
+
+struct WifiChainConfig {
+    bool enabled = true;
+    ApClockSyncConfig sync;
+    ApLocatorConfig locator;
+    WifiPositionConfig position;
+    RxTimestampClock rx_clock = RxTimestampClock::Auto;
+    double kernel_rx_sigma_ns = 100e3;        // kernel time as TOA: airtime + host latency
+    double max_locating_sigma_ns = 1000.0;    // coarser timing syncs clocks but locates nothing
+    double max_reference_sigma_m = 10.0;      // fixes with a larger horizontal 1σ are no reference
+    double max_fix_gap_s = 1.5;               // beacons between fixes further apart are dropped
+    double max_ap_sigma_m = 15.0;             // APs used for positioning: horizontal 1σ below this
+    std::size_t min_position_aps = 3;
+    double position_interval_s = 1.0;         // one WiFi fix per this much UTC time
+    double position_window_s = 0.5;           // the beacons of one fix: the latest this long
+    double gnss_fresh_s = 2.0;                // GNSS this recent wins unless WiFi's σ is smaller
+    bool share_observations = true;           // publish our pseudoranges on the peer link
+};
+
+// Thesis §4.5 Table 4-1 tests (1: 3 positions kept; 2: 7 positions, dynamic
+// replacement; 3, 4: as 1, 2 with the AP re-synchronised every 10 s), applied
+// on top of `base`. Throws std::invalid_argument for other numbers.
+WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base = {});
+
+// One AP as the engine knows it (the daemon maps it onto its ApMapEntry).
+struct ApRecord {
+    hal::MacAddress bssid{};
+    std::string ssid;
+    std::optional<int> freq_mhz;
+    std::uint64_t beacons = 0;                // heard by any device of this engine
+    std::uint64_t observations = 0;           // pseudoranges given to the locator (own + peers')
+    std::optional<hal::UtcTime> last_heard_utc;
+    ApSolution location;                      // .valid once located (engine/waploc)
+    std::optional<ApClockState> clock;        // engine/sync, from this engine's own beacons
+    std::vector<std::string> devices;         // ids whose observations contributed, sorted
+    bool loaded = false;                      // came from a stored map (load_ap), not yet re-solved
+    std::uint64_t revision = 0;               // the chain's revision when this record last changed
+};
+
+// An AP from a stored map: WGS84, so it does not depend on the local frame of
+// the run that stored it.
+struct StoredAp {
+    hal::MacAddress bssid{};
+    std::string ssid;
+    double lat_deg = 0.0;
+    double lon_deg = 0.0;
+    double h_m = 0.0;                          // above the WGS84 ellipsoid
+    Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
+    double hdop = 0.0;
+    std::uint32_t reference_count = 0;
+};
+
+struct WifiCounters {
+    std::uint64_t beacons = 0;
+    std::uint64_t beacons_unmapped = 0;       // no clock mapping for the device yet
+    std::uint64_t rx_timestamp_used = 0;      // TOA from the radiotap timestamp
+    std::uint64_t rx_kernel_time_used = 0;    // TOA from the kernel receive time
+    std::uint64_t too_coarse = 0;             // timing over max_locating_sigma_ns: not located
+    std::uint64_t unpaired = 0;               // no GNSS fixes around the beacon
+    std::uint64_t observations = 0;           // own pseudoranges given to a locator
+    std::uint64_t peer_observations = 0;      // peers' pseudoranges given to a locator
+    std::uint64_t ranges = 0;                 // FTM ranges received
+    std::uint64_t position_attempts = 0;
+    std::uint64_t positions = 0;              // WiFi fixes made
+    std::uint64_t positions_published = 0;    // ... and chosen by the arbiter
+};
+
+// Events the chain hands back to the engine.
+struct WifiOutput {
+    std::optional<Fix> fix;                          // a WiFi position candidate
+    std::vector<PeerApObservation> to_share;         // own pseudoranges for the peer link
+};
+
+class WifiChain {
+public:
+    explicit WifiChain(WifiChainConfig config = {});
+
+    // A beacon with its device's clock mapping (nullopt: not mapped yet).
+    WifiOutput on_beacon(const hal::WifiBeacon& beacon, const std::optional<ClockMapping>& mapping,
+                         const std::optional<LocalFrame>& frame);
+    // One of this engine's own GNSS fixes (its position is a reference).
+    void on_gnss_fix(const Fix& fix);
+    void on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping);
+    // A peer's pseudorange (its position in WGS84, converted with `frame`).
+    void on_peer_observation(const std::string& sender, const PeerApObservation& obs,
+                             const LocalFrame& frame);
+    // A stored AP (e.g. from the daemon's map at start-up): its position becomes
+    // the locator's prior, so the device can position from it before re-locating.
+    // Held until `frame` exists (the engine passes it on every call).
+    void load_ap(const StoredAp& stored);
+
+    const std::map<hal::MacAddress, ApRecord>& aps() const { return records_; }
+    // Records changed after `revision` (the daemon persists these), bssid order.
+    std::vector<ApRecord> changed_since(std::uint64_t revision) const;
+    std::uint64_t revision() const { return revision_; }
+    const ApLocator* locator(const hal::MacAddress& bssid) const;
+    const ApClockSync* sync(const hal::MacAddress& bssid) const;
+    const WifiCounters& counters() const { return counters_; }
+    const WifiChainConfig& config() const { return config_; }
+
+private:
+    WifiChainConfig config_;
+    WifiCounters counters_;
+    std::map<hal::MacAddress, ApRecord> records_;
+    std::map<hal::MacAddress, ApClockSync> syncs_;
+    std::map<hal::MacAddress, ApLocator> locators_;
+    std::uint64_t revision_ = 0;
+    // Per device: its recent fixes and the beacons waiting for the next fix.
+    struct Timed {
+        std::int64_t t_utc_ns = 0;
+        Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
+    };
+    struct Waiting {
+        hal::MacAddress bssid{};
+        BeaconTiming timing;
+    };
+    struct DeviceState {
+        std::deque<Timed> fixes;          // the latest two
+        std::deque<Waiting> waiting;      // beacons after the latest fix
+        std::deque<std::pair<hal::MacAddress, BeaconTiming>> recent;  // for positioning
+        std::optional<std::int64_t> last_position_utc_ns;
+        std::optional<Fix> last_gnss;
+    };
+    std::map<std::string, DeviceState> devices_;
+    std::vector<StoredAp> pending_loads_;     // waiting for the local frame
+};
+
+}  // namespace seampos::engine
