@@ -15,6 +15,7 @@ set(SEAMPOS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Folder holding the shared test data (data/gpsd-regress, data/captures, ...)")
 
 include(GNUInstallDirs)
+include(cmake/SeamposBuildSpeed.cmake)
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(nlohmann_json 3.10 REQUIRED CONFIG)
@@ -50,6 +51,9 @@ endif()
 if(SEAMPOS_BUILD_FUZZ)
     add_subdirectory(fuzz)
 endif()
+
+# Precompiled headers for the test executables defined above (cmake/SeamposBuildSpeed.cmake).
+seampos_speed_up_build()
 
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -6,3 +6,20 @@ add_executable(bench_engine bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE seampos_engine benchmark::benchmark seampos_warnings)
 add_executable(bench_waploc bench_waploc.cpp)
 target_link_libraries(bench_waploc PRIVATE seampos_engine benchmark::benchmark seampos_warnings)
+# issue #5: WiFi cost (docs/benchmarks.md). Shared inputs: simulated frames from
+# the simulator's own encoder, fixes, the 8 x 16 AP solve.
+add_library(seampos_bench_wifi STATIC wifi_bench_support.cpp)
+target_include_directories(seampos_bench_wifi PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(seampos_bench_wifi PUBLIC seampos_engine seampos_sim PRIVATE seampos_warnings)
+add_executable(bench_wifi_chain bench_wifi_chain.cpp)
+target_link_libraries(bench_wifi_chain PRIVATE seampos_bench_wifi seampos_drivers benchmark::benchmark seampos_warnings)
+target_compile_definitions(bench_wifi_chain PRIVATE SEAMPOS_SHARED_DIR="${SEAMPOS_SHARED_DIR}")
+# Runs under valgrind --tool=callgrind (bench/callgrind_wifi.sh); needs valgrind's
+# client-request header (Debian package valgrind).
+find_file(SEAMPOS_CALLGRIND_H valgrind/callgrind.h)
+if(SEAMPOS_CALLGRIND_H)
+    add_executable(wifi_cost_probe wifi_cost_probe.cpp)
+    target_link_libraries(wifi_cost_probe PRIVATE seampos_bench_wifi seampos_drivers seampos_warnings)
+else()
+    message(STATUS "valgrind/callgrind.h not found: wifi_cost_probe not built (apt install valgrind)")
+endif()

@@ -1,6 +1,8 @@
 // SQLite store of the AP map. Why each setting is what it is: docs/ap-map.md.
 #include "daemon/ap_map_store.hpp"
 
+#include <system_error>
+
 #include <sqlite3.h>
 #include <time.h>
 
@@ -305,6 +307,16 @@ void ApMapStore::fail(const std::string& what) {
 }
 
 ApMapStore::Check ApMapStore::open_and_check() {
+    // A configured path may name a folder not made yet (not the unit's
+    // StateDirectory, which systemd makes): make it, as a database file's home.
+    if (const auto dir = file_.parent_path(); !dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        if (ec) {
+            fail("cannot create " + dir.string() + ": " + ec.message());
+            return Check::Failed;
+        }
+    }
     const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
     int rc = sqlite3_open_v2(file_.c_str(), &db_, flags, nullptr);
     if (rc != SQLITE_OK) {

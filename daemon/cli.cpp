@@ -36,6 +36,8 @@ void add_options(CLI::App& app, CliOptions& o, bool& version) {
                    "Read a running gpsd at HOST[:PORT] (default port 2947; a [[source]] of driver gpsd)");
     app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical, off [daemon.log_level]")
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+    app.add_option("--ap-map", o.ap_map,
+                   "AP map SQLite file; \"\" for none (default /var/lib/seampos/apmap.sqlite) [daemon.ap_map]");
     app.add_flag("--foreground", o.foreground, "Stay in the foreground (seamposd always does; systemd supervises it)");
     app.add_flag("--version", version, "Print the version and exit");
 }
@@ -117,6 +119,10 @@ void apply_cli(Config& c, const CliOptions& o) {
     if (o.socket) c.daemon.socket = *o.socket;
     if (o.tcp) c.daemon.tcp = *o.tcp;
     if (o.log_level) c.daemon.log_level = *o.log_level;
+    if (o.ap_map) {
+        c.daemon.ap_map = *o.ap_map;
+        c.daemon.ap_map_given = true;
+    }
     if (o.replay_dir) {
         c.replay.dir = *o.replay_dir;
         // A replay on the command line replaces the configured hardware.

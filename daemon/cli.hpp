@@ -24,6 +24,7 @@ struct CliOptions {
     std::optional<std::string> nmea_tty;  // PATH[:BAUD]
     std::optional<std::string> gpsd;      // HOST[:PORT], a [[source]] of driver gpsd
     std::optional<std::string> log_level;
+    std::optional<std::string> ap_map;    // --ap-map PATH; "" turns the map off
     bool foreground = false;
 };
 

@@ -27,6 +27,22 @@ struct ClientServer::Client {
     std::uint32_t interest = 0;
 };
 
+std::string ClientHandler::apmap_response() { return "{\"class\":\"APMAP\",\"aps\":[]}\r\n"; }
+
+namespace {
+
+bool in_audience(const protocol::WatchState& w, ClientServer::Audience audience) {
+    if (!w.enable || !w.json) return false;
+    switch (audience) {
+        case ClientServer::Audience::Json: return true;
+        case ClientServer::Audience::Pps: return w.pps;
+        case ClientServer::Audience::ApMap: return w.apmap;
+    }
+    return false;
+}
+
+}  // namespace
+
 ClientServer::ClientServer(EventLoop& loop, ClientHandler& handler, ClientLimits limits)
     : loop_(loop), handler_(handler), limits_(limits) {}
 
@@ -142,6 +158,7 @@ void ClientServer::handle_request(Client& c, const std::string& text) {
             break;
         case protocol::Command::Version: enqueue(c, protocol::encode_version(), now); break;
         case protocol::Command::Status: enqueue(c, handler_.status_response(), now); break;
+        case protocol::Command::ApMap: enqueue(c, handler_.apmap_response(), now); break;
     }
 }
 
@@ -225,9 +242,9 @@ void ClientServer::update_interest(Client& c) {
 void ClientServer::broadcast(const std::string& device, const std::string& line, Audience audience) {
     const hal::MonoTime now = monotonic_now();
     for (auto& [fd, c] : clients_) {
-        if (!c->watch.enable || !c->watch.json || c->close_when_flushed) continue;
-        if (audience == Audience::Pps && !c->watch.pps) continue;
-        if (c->watch.device && *c->watch.device != device) continue;
+        if (!in_audience(c->watch, audience) || c->close_when_flushed) continue;
+        // The AP map belongs to no one device, so a device filter does not hide it.
+        if (audience != Audience::ApMap && c->watch.device && *c->watch.device != device) continue;
         enqueue(*c, line, now);
         if (!c->dropped) update_interest(*c);
     }
@@ -259,6 +276,12 @@ bool ClientServer::any_above_high_water() const {
 bool ClientServer::all_flushed() const {
     return std::all_of(clients_.begin(), clients_.end(),
                        [](const auto& kv) { return kv.second->queued_bytes == 0; });
+}
+
+bool ClientServer::any_in_audience(Audience audience) const {
+    return std::any_of(clients_.begin(), clients_.end(), [audience](const auto& kv) {
+        return !kv.second->close_when_flushed && in_audience(kv.second->watch, audience);
+    });
 }
 
 std::size_t ClientServer::watching_count() const {

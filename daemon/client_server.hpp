@@ -33,6 +33,8 @@ public:
     virtual std::vector<protocol::DeviceInfo> devices() = 0;
     virtual std::string poll_response() = 0;
     virtual std::string status_response() = 0;
+    // ?APMAP (seampos): the APMAP line. A handler without an AP map sends an empty one.
+    virtual std::string apmap_response();
     virtual void on_watch_enabled() = 0;  // a client has just enabled a watch
 };
 
@@ -51,6 +53,7 @@ public:
     enum class Audience : std::uint8_t {
         Json,  // every JSON watcher of the device (TPV, CLOCK)
         Pps,   // JSON watchers that also asked "pps":true (TOFF, PPS), as gpsd does
+        ApMap, // JSON watchers that asked "apmap":true (APMAP); not per device
     };
     // Queues an encoded line to every client watching `device` that is in the audience.
     void broadcast(const std::string& device, const std::string& line, Audience audience);
@@ -69,6 +72,8 @@ public:
     void begin_drain();
     std::size_t client_count() const { return clients_.size(); }
     std::size_t watching_count() const;
+    // Some client would receive a broadcast to this audience (any device).
+    bool any_in_audience(Audience audience) const;
 
     // Closes every client and listener and removes the Unix socket files.
     void close_all();

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace seampos::daemon {
@@ -129,6 +130,64 @@ void read_daemon(TableReader r, DaemonSettings& d) {
     r.integer("client_high_water_bytes", d.client_high_water_bytes, 1024, std::int64_t{1} << 32);
     r.integer("max_clients", d.max_clients, 1, 4096);
     r.integer("max_bad_requests", d.max_bad_requests, 1, 1000);
+    if (r.table().get("ap_map") != nullptr) d.ap_map_given = true;
+    r.str("ap_map", d.ap_map);
+    r.finish();
+}
+
+// A string key whose value must be one of `names`; returns the index.
+template <std::size_t N>
+std::optional<std::size_t> choice(TableReader& r, std::string_view key,
+                                  const std::array<std::string_view, N>& names) {
+    const toml::node* n = r.take(key);
+    if (n == nullptr) return std::nullopt;
+    const std::string v = n->is_string() ? n->as_string()->get() : std::string();
+    for (std::size_t i = 0; i < N; ++i) {
+        if (names[i] == v) return i;
+    }
+    std::string list;
+    for (const auto& name : names) list += (list.empty() ? "\"" : ", \"") + std::string(name) + "\"";
+    r.fail(*n, key, "expected one of " + list);
+}
+
+// [engine.wifi]: the WiFi chain (engine/wifi_chain.hpp). thesis_test is read
+// first, so the keys written beside it refine the preset instead of being
+// overwritten by it whatever their order in the file.
+void read_wifi(TableReader r, engine::WifiChainConfig& w) {
+    if (const auto* n = r.take("thesis_test")) {
+        if (!n->is_integer() || n->as_integer()->get() < 1 || n->as_integer()->get() > 4) {
+            r.fail(*n, "thesis_test", "expected a Table 4-1 test number 1-4");
+        }
+        w = engine::waploc_thesis_test(static_cast<int>(n->as_integer()->get()), w);
+    }
+    r.boolean("enabled", w.enabled);
+    constexpr std::array<std::string_view, 4> kClocks{"auto", "utc", "monotonic", "ignore"};
+    constexpr std::array<engine::RxTimestampClock, 4> kClockValues{
+        engine::RxTimestampClock::Auto, engine::RxTimestampClock::Utc,
+        engine::RxTimestampClock::Monotonic, engine::RxTimestampClock::Ignore};
+    if (const auto i = choice(r, "rx_clock", kClocks)) w.rx_clock = kClockValues.at(*i);
+    r.number("kernel_rx_sigma_ns", w.kernel_rx_sigma_ns, 1.0, 1e9);
+    r.number("max_locating_sigma_ns", w.max_locating_sigma_ns, 0.01, 1e9);
+    r.number("max_reference_sigma_m", w.max_reference_sigma_m, 0.01, 1e4);
+    r.number("max_fix_gap_s", w.max_fix_gap_s, 0.01, 3600.0);
+    r.number("max_ap_sigma_m", w.max_ap_sigma_m, 0.01, 1e4);
+    r.number("max_located_sigma_m", w.max_located_sigma_m, 0.01, 1e6);
+    r.integer("min_position_aps", w.min_position_aps, 3, 64);
+    r.number("position_interval_s", w.position_interval_s, 0.01, 3600.0);
+    r.number("position_window_s", w.position_window_s, 0.01, 3600.0);
+    r.number("gnss_fresh_s", w.gnss_fresh_s, 0.0, 3600.0);
+    r.boolean("share_observations", w.share_observations);
+    r.integer("max_references", w.locator.max_references, 3, 1000);
+    constexpr std::array<std::string_view, 2> kPolicies{"keep-first", "replace-by-hdop"};
+    if (const auto i = choice(r, "policy", kPolicies)) {
+        w.locator.policy = *i == 0 ? engine::ReferencePolicy::KeepFirst : engine::ReferencePolicy::ReplaceByHdop;
+    }
+    r.number("clock_window_s", w.locator.clock_window_s, 0.0, 86400.0);
+    r.number("resync_interval_s", w.sync.resync_interval_s, 0.0, 86400.0);
+    constexpr std::array<std::string_view, 3> kLosses{"none", "huber", "cauchy"};
+    constexpr std::array<engine::RobustLoss, 3> kLossValues{engine::RobustLoss::None, engine::RobustLoss::Huber,
+                                                            engine::RobustLoss::Cauchy};
+    if (const auto i = choice(r, "loss", kLosses)) w.locator.loss = kLossValues.at(*i);
     r.finish();
 }
 
@@ -153,6 +212,7 @@ void read_engine(TableReader r, engine::EngineConfig& e, const std::string& file
         g.number("vdop_over_hdop", e.gnss.vdop_over_hdop, 0.1, 20.0);
         g.finish();
     }
+    if (const auto* wifi = r.subtable("wifi")) read_wifi(TableReader(*wifi, r.dotted("wifi"), file), e.wifi);
     r.finish();
 }
 

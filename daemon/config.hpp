@@ -8,12 +8,15 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "drivers/registry.hpp"
 #include "engine/engine.hpp"
 
 namespace seampos::daemon {
+
+inline constexpr std::string_view kDefaultApMapFile = "/var/lib/seampos/apmap.sqlite";
 
 struct DaemonSettings {
     std::string socket = "/run/seampos/seampos.sock";
@@ -27,6 +30,11 @@ struct DaemonSettings {
     std::uint64_t client_high_water_bytes = 256u << 10;  // --fast backpressure threshold
     int max_clients = 64;
     int max_bad_requests = 3;            // consecutive bad requests before closing
+    // The AP map's SQLite file (docs/ap-map.md); empty: no persistence. The
+    // default is the systemd StateDirectory; when it is the default and its
+    // folder is missing (a user's demo or replay run), the map is simply off.
+    std::string ap_map = std::string(kDefaultApMapFile);
+    bool ap_map_given = false;           // set in the file or on the command line
 };
 
 struct ReplaySettings {

@@ -16,6 +16,8 @@ namespace replay = drivers::replay;
 
 constexpr hal::Duration kHousekeepingPeriod = 200ms;
 constexpr hal::Duration kDrainTimeout = 2s;
+// The AP map is committed, and streamed to "apmap" watchers, at most this often.
+constexpr hal::Duration kApMapPeriod = 1s;
 
 ClientLimits limits_from(const DaemonSettings& d) {
     ClientLimits l;
@@ -51,6 +53,36 @@ bool same_time_model(const engine::ClockMapperConfig& a, const engine::ClockMapp
            a.gate_chi2 == b.gate_chi2 && a.noise.h0 == b.noise.h0 && a.noise.h_m2 == b.noise.h_m2;
 }
 
+// The [engine.wifi] keys a user can set (config.cpp).
+bool same_wifi_config(const engine::WifiChainConfig& a, const engine::WifiChainConfig& b) {
+    return a.enabled == b.enabled && a.rx_clock == b.rx_clock && a.kernel_rx_sigma_ns == b.kernel_rx_sigma_ns &&
+           a.max_locating_sigma_ns == b.max_locating_sigma_ns && a.max_reference_sigma_m == b.max_reference_sigma_m &&
+           a.max_fix_gap_s == b.max_fix_gap_s && a.max_ap_sigma_m == b.max_ap_sigma_m &&
+           a.min_position_aps == b.min_position_aps && a.position_interval_s == b.position_interval_s &&
+           a.position_window_s == b.position_window_s && a.gnss_fresh_s == b.gnss_fresh_s &&
+           a.share_observations == b.share_observations && a.locator.max_references == b.locator.max_references &&
+           a.locator.policy == b.locator.policy && a.locator.clock_window_s == b.locator.clock_window_s &&
+           a.locator.loss == b.locator.loss && a.sync.resync_interval_s == b.sync.resync_interval_s;
+}
+
+std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::WifiCounters& w) {
+    return {{"beacons", w.beacons},
+            {"beacons_unmapped", w.beacons_unmapped},
+            {"rx_timestamp_used", w.rx_timestamp_used},
+            {"rx_kernel_time_used", w.rx_kernel_time_used},
+            {"too_coarse", w.too_coarse},
+            {"unpaired", w.unpaired},
+            {"observations", w.observations},
+            {"peer_observations", w.peer_observations},
+            {"ranges", w.ranges},
+            {"position_attempts", w.position_attempts},
+            {"positions", w.positions},
+            {"locks", w.locks},
+            {"tracker_updates", w.tracker_updates},
+            {"tracker_gated", w.tracker_gated},
+            {"tracks_lost", w.tracks_lost}};
+}
+
 // An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).
 bool edge_accepted(const engine::ClockCounters& before, const engine::ClockCounters& after) {
     return after.edges_doubled == before.edges_doubled &&
@@ -75,6 +107,7 @@ Daemon::~Daemon() = default;
 int Daemon::run() {
     started_ = monotonic_now();
     open_recorder();
+    open_ap_map();  // before the sources: stored APs are priors for the first beacon
     open_sources();
     open_listeners();
     start_timers();
@@ -98,6 +131,25 @@ void Daemon::open_recorder() {
     if (config_.record.dir.empty()) return;
     recorder_ = std::make_unique<replay::RecordingWriter>(config_.record.dir);
     spdlog::info("recording raw input to {}", config_.record.dir);
+}
+
+void Daemon::open_ap_map() {
+    ap_map_ = std::make_unique<ApMapSync>(config_.daemon.ap_map, config_.daemon.ap_map_given);
+    ap_map_->attach(*engine_);
+}
+
+// Commits the engine's AP changes and streams APMAP, each at most once per second.
+void Daemon::ap_map_housekeeping(hal::MonoTime now) {
+    if (!ap_map_ || now - last_ap_commit_ < kApMapPeriod) return;
+    last_ap_commit_ = now;
+    ap_map_->commit(*engine_);
+    const std::uint64_t revision = engine_->wifi().revision();
+    if (apmap_sent_revision_ == revision || !server_.any_in_audience(ClientServer::Audience::ApMap)) return;
+    if (now - last_apmap_sent_ < kApMapPeriod) return;
+    apmap_sent_revision_ = revision;
+    last_apmap_sent_ = now;
+    ++counters_["apmap_published"];
+    server_.broadcast("", apmap_response(), ClientServer::Audience::ApMap);
 }
 
 void Daemon::open_sources() {
@@ -215,6 +267,7 @@ void Daemon::on_housekeeping() {
         recorder_->flush();
         last_flush_ = now;
     }
+    ap_map_housekeeping(now);
 }
 
 void Daemon::on_signal() {
@@ -243,19 +296,27 @@ void Daemon::reload() {
                                                       next.engine.origin->lon_deg == config_.engine.origin->lon_deg &&
                                                       next.engine.origin->h_m == config_.engine.origin->h_m));
     if (!same_origin || !same_gnss_model(next.engine.gnss, config_.engine.gnss) ||
-        !same_time_model(next.engine.time, config_.engine.time)) {
+        !same_time_model(next.engine.time, config_.engine.time) ||
+        !same_wifi_config(next.engine.wifi, config_.engine.wifi)) {
+        // What the old engine learnt about APs goes to the map first; the new
+        // engine starts from the map as the process does at start-up.
+        if (ap_map_) ap_map_->commit(*engine_);
         engine::EngineConfig ec = next.engine;
         // Keep the local frame a running engine anchored itself, so ENU does not jump.
         if (!ec.origin && engine_->frame()) ec.origin = engine_->frame()->origin();
         engine_ = std::make_unique<engine::Engine>(ec);
+        if (ap_map_) ap_map_->attach(*engine_);
+        apmap_sent_revision_.reset();
         // The clock mappers restart too: they re-converge within a few PPS edges.
         spdlog::info("SIGHUP: engine rebuilt (uere_m {}); clock mappings restart", ec.gnss.uere_m);
     }
     if (next.daemon.socket != config_.daemon.socket || next.daemon.tcp != config_.daemon.tcp ||
         next.sources.size() != config_.sources.size() || next.replay.dir != config_.replay.dir ||
-        next.record.dir != config_.record.dir) {
-        spdlog::warn("SIGHUP: socket, tcp, source, replay and record changes need a restart");
+        next.record.dir != config_.record.dir || next.daemon.ap_map != config_.daemon.ap_map) {
+        spdlog::warn("SIGHUP: socket, tcp, source, replay, record and ap_map changes need a restart");
     }
+    next.daemon.ap_map = config_.daemon.ap_map;
+    next.daemon.ap_map_given = config_.daemon.ap_map_given;
     next.daemon.socket = config_.daemon.socket;
     next.daemon.tcp = config_.daemon.tcp;
     next.sources = config_.sources;
@@ -283,6 +344,10 @@ bool Daemon::should_exit(hal::MonoTime now) {
 void Daemon::shutdown() {
     notify::stopping();
     if (recorder_) recorder_->flush();
+    if (ap_map_) {
+        const std::size_t n = ap_map_->commit(*engine_);
+        spdlog::info("AP map: {} entries committed at exit", n);
+    }
     const auto c = server_.counters();
     spdlog::info("exit: {} fixes published; clients accepted {}, dropped_stalled {}, "
                  "dropped_garbage {}, bad_requests {}",
@@ -313,7 +378,22 @@ void Daemon::on_measurement(const hal::Measurement& m) {
         return;
     }
     const std::optional<engine::Fix> fix = engine_->on_measurement(m);
-    if (const auto* g = std::get_if<hal::GnssFix>(&m)) publish_epoch(*g, fix);
+    if (const auto* g = std::get_if<hal::GnssFix>(&m)) {
+        publish_epoch(*g, fix);
+    } else if (fix) {
+        // A fix from another module (WiFi, from a beacon): the same TPV as GNSS,
+        // its "source" says which module made it.
+        ++counters_[std::string("fixes_published_") + engine::to_string(fix->source)];
+        publish_tpv(*fix);
+    }
+}
+
+void Daemon::publish_tpv(const engine::Fix& fix) {
+    std::optional<double> ept_s;
+    if (const auto mapping = engine_->clock_mapping(fix.device)) ept_s = protocol::ept_seconds(*mapping, fix.t_mono);
+    ++counters_["fixes_published"];
+    server_.broadcast_tpv(fix.device, protocol::encode_tpv(fix, ept_s));
+    latest_.insert_or_assign(fix.device, protocol::PublishedFix{fix, ept_s});
 }
 
 // gpsd's PPS: the UTC second the edge marks, with the edge's device time. Only
@@ -336,13 +416,7 @@ void Daemon::publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& 
 // TOFF (the NMEA time and when it arrived), and the device's CLOCK state.
 void Daemon::publish_epoch(const hal::GnssFix& g, const std::optional<engine::Fix>& fix) {
     const auto mapping = engine_->clock_mapping(g.device);
-    if (fix) {
-        std::optional<double> ept_s;
-        if (mapping) ept_s = protocol::ept_seconds(*mapping, fix->t_mono);
-        ++counters_["fixes_published"];
-        server_.broadcast_tpv(fix->device, protocol::encode_tpv(*fix, ept_s));
-        latest_.insert_or_assign(fix->device, protocol::PublishedFix{*fix, ept_s});
-    }
+    if (fix) publish_tpv(*fix);
     if (g.t_utc) {
         const engine::ClockMapper* mapper = engine_->clock(g.device);
         const double jitter_s = mapper != nullptr ? mapper->config().nmea_latency_jitter_sigma_ns * 1e-9 : 0.0;
@@ -395,12 +469,46 @@ std::string Daemon::status_response() {
     const auto& e = engine_->counters();
     s.engine = {{"measurements", e.measurements}, {"fixes", e.fixes},
                 {"gnss_without_position", e.gnss_without_position},
-                {"gnss_without_time", e.gnss_without_time}};
+                {"gnss_without_time", e.gnss_without_time}, {"wifi_fixes", e.wifi_fixes}};
     s.clocks = clock_statuses();
     for (const auto& [k, v] : counters_) s.engine.emplace_back(k, v);
     s.clients = server_.counters();
     s.listeners = server_.listener_descriptions();
+    s.wifi = wifi_counters(engine_->wifi().counters());
+    s.ap_map = ap_map_status();
     return protocol::encode_status(s);
+}
+
+std::optional<protocol::ApMapStatus> Daemon::ap_map_status() const {
+    if (!ap_map_) return std::nullopt;
+    protocol::ApMapStatus m;
+    m.file = ap_map_->file();
+    m.state = ap_map_->state();
+    const ApMapSyncCounters& c = ap_map_->counters();
+    m.counters = {{"given_to_engine", c.given_to_engine}, {"commits", c.commits},
+                  {"committed_entries", c.committed_entries}, {"failed_commits", c.failed_commits},
+                  {"invalid_records", c.invalid_records}};
+    if (const ApMapStore* store = ap_map_->store()) {
+        m.last_error = store->last_error();
+        m.entries = store->entries().size();
+        m.last_revision = store->last_revision();
+        const ApMapStoreCounters& sc = store->counters();
+        for (const auto& kv : std::vector<std::pair<std::string, std::uint64_t>>{
+                 {"store_loaded", sc.loaded}, {"store_bad_rows", sc.bad_rows}, {"store_commits", sc.commits},
+                 {"store_upserted", sc.upserted}, {"store_rejected", sc.rejected},
+                 {"store_errors", sc.errors}, {"store_set_aside", sc.set_aside}}) {
+            m.counters.push_back(kv);
+        }
+    }
+    return m;
+}
+
+std::string Daemon::apmap_response() {
+    if (!ap_map_) return ClientHandler::apmap_response();
+    std::string line = encode_apmap(ap_map_->current(*engine_)).dump(
+        -1, ' ', /*ensure_ascii=*/true, nlohmann::ordered_json::error_handler_t::replace);
+    line += "\r\n";
+    return line;
 }
 
 void Daemon::on_watch_enabled() {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "daemon/ap_map_sync.hpp"
 #include "daemon/client_server.hpp"
 #include "daemon/config.hpp"
 #include "daemon/event_loop.hpp"
@@ -39,6 +40,7 @@ public:
     std::vector<protocol::DeviceInfo> devices() override;
     std::string poll_response() override;
     std::string status_response() override;
+    std::string apmap_response() override;
     void on_watch_enabled() override;
 
 private:
@@ -48,6 +50,8 @@ private:
     };
 
     void open_recorder();
+    void open_ap_map();
+    void ap_map_housekeeping(hal::MonoTime now);
     void open_sources();
     void open_listeners();
     void start_timers();
@@ -64,6 +68,8 @@ private:
     void add_device(const std::string& id, const std::string& driver);
     void publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& before);
     void publish_epoch(const hal::GnssFix& g, const std::optional<engine::Fix>& fix);
+    void publish_tpv(const engine::Fix& fix);
+    std::optional<protocol::ApMapStatus> ap_map_status() const;
     std::vector<protocol::ClockStatus> clock_statuses() const;
     std::string status_line() const;
 
@@ -78,6 +84,10 @@ private:
     std::unique_ptr<drivers::replay::RecordingWriter> recorder_;
     std::vector<SourceSlot> sources_;
     drivers::replay::ReplaySource* replay_ = nullptr;  // owned by sources_
+    std::unique_ptr<ApMapSync> ap_map_;
+    hal::MonoTime last_ap_commit_{};
+    hal::MonoTime last_apmap_sent_{};
+    std::optional<std::uint64_t> apmap_sent_revision_;  // engine WiFi revision last streamed
     ClientServer server_;
     std::map<std::string, protocol::DeviceInfo> devices_;
     std::map<std::string, protocol::PublishedFix> latest_;

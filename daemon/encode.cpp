@@ -190,6 +190,7 @@ std::string encode_watch(const WatchState& s) {
     j["timing"] = s.timing;
     j["split24"] = s.split24;
     j["pps"] = s.pps;
+    if (s.apmap) j["apmap"] = true;
     if (s.device) j["device"] = *s.device;
     return line(j);
 }
@@ -271,6 +272,18 @@ std::string encode_status(const StatusSnapshot& s) {
                     {"bad_requests", s.clients.bad_requests}};
     j["listeners"] = s.listeners;
     j["clocks"] = std::move(clocks);
+    j["wifi"] = counters_object(s.wifi);
+    if (s.ap_map) {
+        const ApMapStatus& m = *s.ap_map;
+        ojson o;
+        o["file"] = m.file;
+        o["state"] = m.state;
+        o["entries"] = m.entries;
+        o["last_revision"] = m.last_revision;
+        o["counters"] = counters_object(m.counters);
+        if (!m.last_error.empty()) o["last_error"] = m.last_error;
+        j["ap_map"] = std::move(o);
+    }
     return line(j);
 }
 

@@ -35,12 +35,13 @@ struct CommandName {
     std::string_view name;
     Command command;
 };
-constexpr std::array<CommandName, 5> kCommands{{
+constexpr std::array<CommandName, 6> kCommands{{
     {"WATCH", Command::Watch},
     {"POLL", Command::Poll},
     {"DEVICES", Command::Devices},
     {"VERSION", Command::Version},
     {"STATUS", Command::Status},
+    {"APMAP", Command::ApMap},
 }};
 
 // Reads one optional attribute of a given JSON type; a wrong type is an error.
@@ -87,6 +88,7 @@ ParseResult parse_watch(std::string_view args) {
                     read_attr(obj, "timing", p.timing, error) &&
                     read_attr(obj, "split24", p.split24, error) &&
                     read_attr(obj, "pps", p.pps, error) &&
+                    read_attr(obj, "apmap", p.apmap, error) &&
                     read_attr(obj, "device", p.device, error);
     if (!ok) return RequestError{error};
     return req;
@@ -160,6 +162,7 @@ void apply_watch(WatchState& state, const WatchParams& params) {
     if (params.timing) state.timing = *params.timing;
     if (params.split24) state.split24 = *params.split24;
     if (params.pps) state.pps = *params.pps;
+    if (params.apmap) state.apmap = *params.apmap;
     if (params.device) state.device = *params.device;
     // gpsd: enabling a watch without naming a format means JSON.
     if (params.enable && *params.enable && !params.json && !state.nmea && state.raw == 0) {

@@ -27,7 +27,7 @@ inline constexpr std::size_t kMaxRequestBytes = 8 * 1024;
 
 // ---- requests -------------------------------------------------------------
 
-enum class Command : std::uint8_t { Watch, Poll, Devices, Version, Status };
+enum class Command : std::uint8_t { Watch, Poll, Devices, Version, Status, ApMap };
 
 // ?WATCH= attributes. Empty means "not given": the client's current setting stays.
 struct WatchParams {
@@ -39,6 +39,7 @@ struct WatchParams {
     std::optional<bool> timing;
     std::optional<bool> split24;
     std::optional<bool> pps;
+    std::optional<bool> apmap;  // seampos: stream APMAP when the map changes
     std::optional<std::string> device;
 };
 
@@ -92,6 +93,7 @@ struct WatchState {
     bool timing = false;
     bool split24 = false;
     bool pps = false;
+    bool apmap = false;  // echoed only when true, so gpsd-only clients see gpsd's WATCH
     std::optional<std::string> device;
 };
 void apply_watch(WatchState& state, const WatchParams& params);
@@ -141,6 +143,16 @@ struct TimePair {
     int precision = 0;  // NTP precision: log2 of the 1-sigma uncertainty in seconds
 };
 
+// The AP map's store as STATUS shows it (daemon/ap_map_sync.hpp).
+struct ApMapStatus {
+    std::string file;      // empty when off
+    std::string state;     // off, open, refused, failed
+    std::string last_error;
+    std::size_t entries = 0;
+    std::uint64_t last_revision = 0;
+    std::vector<std::pair<std::string, std::uint64_t>> counters;
+};
+
 struct StatusSnapshot {
     double uptime_s = 0.0;
     std::vector<ClockStatus> clocks;
@@ -148,6 +160,8 @@ struct StatusSnapshot {
     std::vector<std::pair<std::string, std::uint64_t>> engine;
     ClientCounters clients;
     std::vector<std::string> listeners;  // "unix:/run/seampos/seampos.sock", "tcp:127.0.0.1:2947"
+    std::vector<std::pair<std::string, std::uint64_t>> wifi;  // engine WifiCounters
+    std::optional<ApMapStatus> ap_map;
 };
 
 // Each encoder returns one line terminated by "\r\n", as gpsd sends.

@@ -6,6 +6,7 @@
 #include "drivers/gnss/tty_source.hpp"
 #include "drivers/pps/gpio_pps.hpp"
 #include "drivers/pps/kernel_pps.hpp"
+#include "drivers/wifi/ftm_source.hpp"
 #include "drivers/wifi/monitor_source.hpp"
 
 namespace seampos::drivers {
@@ -30,7 +31,7 @@ void check_keys(const DriverSpec& spec, std::span<const std::string_view> keys) 
     }
 }
 
-const std::array<DriverEntry, 5> kDrivers{{
+const std::array<DriverEntry, 6> kDrivers{{
     {"nmea-tty", "NMEA 0183 GNSS receiver on a serial or USB tty", gnss::kTtyOptionKeys,
      &gnss::make_tty_source},
     {"gpsd", "a running gpsd, through libgps (TPV, SKY, GST)", gnss::kGpsdOptionKeys,
@@ -41,6 +42,8 @@ const std::array<DriverEntry, 5> kDrivers{{
      &pps::make_gpio_pps_source},
     {"wifi-monitor", "WiFi beacons from a monitor interface (nl80211, AF_PACKET)",
      wifi::kMonitorOptionKeys, &wifi::make_monitor_source},
+    {"wifi-ftm", "802.11mc FTM ranges to configured APs (nl80211 peer measurement)", wifi::kFtmOptionKeys,
+     &wifi::make_ftm_source},
 }};
 
 }  // namespace

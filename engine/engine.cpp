@@ -30,6 +30,11 @@ std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
             } else if constexpr (std::is_same_v<T, hal::PpsEdge>) {
                 clock_of(meas.device).on_pps(meas);
                 return std::nullopt;
+            } else if constexpr (std::is_same_v<T, hal::WifiBeacon>) {
+                return on_beacon(meas);
+            } else if constexpr (std::is_same_v<T, hal::WifiRange>) {
+                wifi_.on_range(meas, clock_mapping(meas.device));
+                return std::nullopt;
             } else {
                 return std::nullopt;  // sky and source events feed later modules
             }
@@ -75,8 +80,48 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
         return std::nullopt;
     }
     ++counters_.fixes;
+    last_gnss_[fix->device] = *fix;
+    keep_module_fix(*fix);
     publish_fix(*fix);
+    share_observations(fix->device, wifi_.on_gnss_fix(*fix, *frame_));
     return fix;
+}
+
+// The arbiter's rule for WiFi (docs/wifi-chain.md): published when the
+// device has no recent GNSS fix, or when WiFi's horizontal σ is smaller.
+std::optional<Fix> Engine::on_beacon(const hal::WifiBeacon& b) {
+    auto out = wifi_.on_beacon(b, clock_mapping(b.device), frame_);
+    if (!out.fix) return std::nullopt;
+    keep_module_fix(*out.fix);
+    const auto g = last_gnss_.find(b.device);
+    if (g != last_gnss_.end() && g->second.t_utc && out.fix->t_utc) {
+        const double age_s =
+            static_cast<double>(hal::to_ns(*out.fix->t_utc) - hal::to_ns(*g->second.t_utc)) * 1e-9;
+        const auto sigma_h = [](const Fix& f) { return f.cov_enu_m2.topLeftCorner<2, 2>().trace(); };
+        if (age_s <= config_.wifi.gnss_fresh_s && sigma_h(g->second) <= sigma_h(*out.fix)) return std::nullopt;
+    }
+    ++counters_.fixes;
+    ++counters_.wifi_fixes;
+    return out.fix;
+}
+
+void Engine::share_observations(const std::string& device, std::vector<PeerApObservation> observations) {
+    if (peer_link_ == nullptr) return;
+    for (auto& o : observations) {
+        PeerMessage m;
+        m.sender = device;
+        m.sequence = ++peer_sequence_;
+        m.body = std::move(o);
+        peer_link_->publish(m);
+        ++counters_.peer_sent;
+    }
+}
+
+// Bounded: a caller that never takes them (the daemon) must not grow memory.
+void Engine::keep_module_fix(const Fix& fix) {
+    constexpr std::size_t kMaxKept = 1024;
+    if (module_fixes_.size() >= kMaxKept) module_fixes_.erase(module_fixes_.begin());
+    module_fixes_.push_back(fix);
 }
 
 std::vector<Fix> Engine::take_module_fixes() {
@@ -106,7 +151,11 @@ void Engine::on_peer_message(const PeerMessage& message) {
     }
     last = message.sequence;
     ++counters_.peer_received;
-    if (const auto* f = std::get_if<PeerGnssFix>(&message.body)) peer_fixes_[message.sender] = *f;
+    if (const auto* f = std::get_if<PeerGnssFix>(&message.body)) {
+        peer_fixes_[message.sender] = *f;
+    } else if (const auto* o = std::get_if<PeerApObservation>(&message.body); o && frame_) {
+        wifi_.on_peer_observation(message.sender, *o, *frame_);
+    }
 }
 
 }  // namespace seampos::engine

@@ -34,6 +34,7 @@ struct EngineCounters {
     std::uint64_t peer_sent = 0;              // messages published on the peer link
     std::uint64_t peer_received = 0;          // accepted peer messages
     std::uint64_t peer_dropped = 0;           // unknown version or a sequence already seen (replay)
+    std::uint64_t wifi_fixes = 0;             // published fixes with source wifi
 };
 
 class Engine final : public PeerReceiver {
@@ -72,6 +73,9 @@ private:
     void publish_fix(const Fix& fix);
 
     std::optional<Fix> on_gnss(const hal::GnssFix& g);
+    std::optional<Fix> on_beacon(const hal::WifiBeacon& b);
+    void keep_module_fix(const Fix& fix);
+    void share_observations(const std::string& device, std::vector<PeerApObservation> observations);
     ClockMapper& clock_of(const std::string& device);
 
     EngineConfig config_;
@@ -85,6 +89,7 @@ private:
     std::map<std::string, PeerGnssFix> peer_fixes_;
     WifiChain wifi_;
     std::vector<Fix> module_fixes_;
+    std::map<std::string, Fix> last_gnss_;  // by device: the arbiter's comparison
 };
 
 }  // namespace seampos::engine

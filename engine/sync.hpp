@@ -26,12 +26,16 @@ namespace seampos::engine {
 
 inline constexpr double kSpeedOfLightMps = 299'792'458.0;
 
+// An AP oscillator as the thesis measured one (Fig 3-16: 2.3 ns at 1 s, 6.1 ns
+// at 10 s, white FM from 1 s to 10 s): h0 = 2·(2.3e-9)²·1 s; random-walk FM far
+// below it. The simulator's Table 4-1 / §3.5.2 scenarios use the same clock.
+inline constexpr ClockNoise kApClockNoise{1.06e-17, 7e-24};
+
 struct ApClockSyncConfig {
-    // The AP oscillator's power-law noise (white FM h0, random-walk FM h_-2).
-    // Defaults: thesis Table 3-1's h0 and h_-2 × 1e-7, the scale at which the
-    // simulator reproduces Fig 3-16 (docs/sim-wifi.md); the other three types
-    // are not in the two-state model (docs/sync.md says how to fold them in).
-    ClockNoise noise{1e-19, 7e-21};
+    // The AP oscillator's power-law noise (white FM h0, random-walk FM h_-2):
+    // kApClockNoise by default; the other three types are not in the two-state
+    // model (docs/sync.md says how to fold them in).
+    ClockNoise noise = kApClockNoise;
     double tx_sigma_ns = 1.0;                // AP transmit timestamp jitter (ns vendor IE)
     double unknown_range_sigma_m = 30.0;     // spread of d/c folded in when d is unknown
     double initial_rate_sigma_ppb = 100e3;   // 100 ppm: any crystal is inside this

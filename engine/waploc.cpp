@@ -185,7 +185,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         // scaling its covariance by their count makes the position count once.
         const double n = static_cast<double>(ref.pseudoranges.size());
         for (const auto& pr : ref.pseudoranges) {
-            pb.rows.push_back({ref.rx_enu_m, ref.rx_cov_enu_m2 * n,
+            pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, ref.rx_cov_enu_m2 * n,
                                seconds(pr.t_rx_ns - hal::to_ns(in.t0_utc)), pr.p_rel_m,
                                pr.timing_var_m2});
         }
@@ -448,6 +448,17 @@ void ApLocator::maybe_close_window(std::int64_t t_ns) {
 }
 
 const ApSolution& ApLocator::add(const ApObservation& obs) {
+    if (add_deferred(obs)) solve_pending();
+    return solution_;
+}
+
+const ApSolution& ApLocator::solve_pending() {
+    if (dirty_) solve();
+    dirty_ = false;
+    return solution_;
+}
+
+bool ApLocator::add_deferred(const ApObservation& obs) {
     ++counters_.observations;
     const std::int64_t t_ns = hal::to_ns(obs.t_rx_utc);
     maybe_close_window(t_ns);
@@ -459,14 +470,20 @@ const ApSolution& ApLocator::add(const ApObservation& obs) {
     }
     const double var_ns2 = obs.t_rx_sigma_ns * obs.t_rx_sigma_ns + obs.tx_sigma_ns * obs.tx_sigma_ns;
     const ApPseudorange pr{t_ns, static_cast<double>(t_ns - obs.t_tx_ap_ns - anchor_ns_) * kMPerNs,
-                           var_ns2 * kMPerNs * kMPerNs};
-    if (place(obs, pr)) solve();
-    return solution_;
+                           var_ns2 * kMPerNs * kMPerNs, obs.rx_offset_m};
+    const bool changed = place(obs, pr);
+    dirty_ = dirty_ || changed;
+    return changed;
 }
 
 bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
     for (auto& r : refs_) {
-        if (r.device == obs.device && (r.rx_enu_m - obs.rx_enu_m).norm() <= config_.merge_radius_m) {
+        if (r.device != obs.device) continue;
+        // The same fix epoch is the same reference; without epochs, the same place.
+        const bool same = (obs.reference_utc_ns && r.epoch_utc_ns)
+                              ? *obs.reference_utc_ns == *r.epoch_utc_ns
+                              : (r.rx_enu_m - obs.rx_enu_m).norm() <= config_.merge_radius_m;
+        if (same) {
             r.pseudoranges.push_back(pr);
             if (r.pseudoranges.size() > config_.max_pseudoranges_per_reference) {
                 r.pseudoranges.erase(r.pseudoranges.begin());
@@ -487,6 +504,10 @@ bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
 // takes the place whose swap gives the lowest HDOP, only if that HDOP is
 // lower than the current one; so HDOP never increases.
 bool ApLocator::offer_reference(ApReference ref) {
+    if (keep_first_declines(ref)) {
+        ++counters_.references_declined;
+        return false;
+    }
     if (refs_.size() < config_.max_references) {
         refs_.push_back(std::move(ref));
         ++counters_.references_added;
@@ -496,6 +517,22 @@ bool ApLocator::offer_reference(ApReference ref) {
         ++counters_.references_declined;
         return false;
     }
+    return replace_by_hdop(std::move(ref));
+}
+
+// Keep-first keeps its set for good, so the third position must leave the
+// line of the first two (else the AP's side of that line is never resolved).
+bool ApLocator::keep_first_declines(const ApReference& ref) const {
+    if (config_.policy != ReferencePolicy::KeepFirst || refs_.size() != 2) return false;
+    const Eigen::Vector2d a = refs_[0].rx_enu_m.head<2>();
+    const Eigen::Vector2d d = refs_[1].rx_enu_m.head<2>() - a;
+    if (d.norm() <= 0.0) return false;
+    const Eigen::Vector2d v = ref.rx_enu_m.head<2>() - a;
+    const double cross = std::abs(d.x() * v.y() - d.y() * v.x()) / d.norm();
+    return cross < config_.min_cross_spread_m;
+}
+
+bool ApLocator::replace_by_hdop(ApReference ref) {
     Eigen::Vector3d ap = Eigen::Vector3d::Zero();
     if (solution_.valid) {
         ap = solution_.ap_enu_m;
@@ -526,13 +563,18 @@ bool ApLocator::offer_reference(ApReference ref) {
     return true;
 }
 
-void ApLocator::solve() {
+ApSolveInput ApLocator::window_input() const {
     ApSolveInput in;
     in.references = refs_;
     in.t0_utc = hal::utc_from_ns(t0_ns_);
     in.anchor_ns = anchor_ns_;
     in.prior = prior_;
     in.drift = drift_prior_;
+    return in;
+}
+
+void ApLocator::solve() {
+    ApSolveInput in = window_input();
     if (solution_.valid) in.initial_ap_m = solution_.ap_enu_m;  // warm start
     ++counters_.solves;
     ApSolution s = solve_ap(in, config_);
@@ -544,8 +586,33 @@ void ApLocator::solve() {
     solution_ = std::move(s);
 }
 
-void ApLocator::set_position_prior(const ApPositionPrior& prior) { prior_ = prior; }
+void ApLocator::set_position_prior(const ApPositionPrior& prior) {
+    prior_ = prior;
+    if (solution_.valid) return;
+    // Until a window solves, the stored position is the answer (no clock yet).
+    solution_.valid = true;
+    solution_.ap_enu_m = prior.enu_m;
+    solution_.cov_enu_m2 = prior.cov_m2;
+    solution_.used_prior = true;
+}
 
-std::optional<double> ApLocator::position_bound_m(const Eigen::Vector3d&) const { return std::nullopt; }
+std::optional<double> ApLocator::position_bound_m(const Eigen::Vector3d& ap_true_enu_m) const {
+    if (refs_.empty()) return std::nullopt;
+    const ApSolveInput in = window_input();
+    // The Fisher information at the truth: no robust down-weighting (the
+    // bound is for the Gaussian model), the solver's variances and columns.
+    const Problem<4> pb = build_problem<4>(in, config_, ap_true_enu_m.z());
+    Eigen::Vector4d x(ap_true_enu_m.x(), ap_true_enu_m.y(), solution_.b0_m, solution_.b1_mps);
+    Eigen::Matrix4d a;
+    Eigen::Vector4d g;
+    pb.normal(x, RobustLoss::None, a, g);
+    const auto ldlt = a.ldlt();
+    const auto d = ldlt.vectorD();
+    if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) {
+        return std::nullopt;
+    }
+    const Eigen::Matrix4d cov = ldlt.solve(Eigen::Matrix4d::Identity());
+    return std::sqrt(cov(0, 0) + cov(1, 1));
+}
 
 }  // namespace seampos::engine

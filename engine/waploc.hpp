@@ -164,6 +164,11 @@ public:
     // Adds one pseudorange and re-solves when the reference set changed or the
     // pseudorange joined an existing reference. Returns the current solution.
     const ApSolution& add(const ApObservation& obs);
+    // Adds without solving (batches: many pseudoranges, one solve); true when
+    // the reference set or a reference's pseudoranges changed.
+    bool add_deferred(const ApObservation& obs);
+    // Solves when something was added since the last solve.
+    const ApSolution& solve_pending();
     // A prior on the clock drift (e.g. from engine/sync's rate: b1 = c·rate),
     // used in the current and later windows until cleared.
     void set_drift_prior(double b1_mps, double sigma_mps);
@@ -189,7 +194,10 @@ private:
     bool window_solution_good() const;
     bool place(const ApObservation& obs, const ApPseudorange& pr);
     bool offer_reference(ApReference ref);
+    bool keep_first_declines(const ApReference& ref) const;
+    bool replace_by_hdop(ApReference ref);
     void solve();
+    ApSolveInput window_input() const;
 
     ApLocatorConfig config_;
     ApLocatorCounters counters_;
@@ -200,6 +208,7 @@ private:
     bool window_open_ = false;
     std::int64_t t0_ns_ = 0;
     std::int64_t anchor_ns_ = 0;
+    bool dirty_ = false;
 };
 
 }  // namespace seampos::engine

@@ -4,4 +4,6 @@ target_sources(seampos_engine PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/sync.cpp
     ${CMAKE_CURRENT_LIST_DIR}/waploc.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp
-    ${CMAKE_CURRENT_LIST_DIR}/wifi_chain.cpp)
+    ${CMAKE_CURRENT_LIST_DIR}/wifi_chain.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/wifi_chain_locate.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/ap_tracker.cpp)

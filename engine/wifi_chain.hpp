@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/ap_tracker.hpp"
 #include "engine/fix.hpp"
 #include "engine/frame.hpp"
 #include "engine/peer.hpp"
@@ -47,12 +48,23 @@ struct WifiChainConfig {
     double max_locating_sigma_ns = 1000.0;    // coarser timing syncs clocks but locates nothing
     double max_reference_sigma_m = 10.0;      // fixes with a larger horizontal 1σ are no reference
     double max_fix_gap_s = 1.5;               // beacons between fixes further apart are dropped
+    double max_located_sigma_m = 50.0;        // a solution counts as a location below this 1σ
     double max_ap_sigma_m = 15.0;             // APs used for positioning: horizontal 1σ below this
     std::size_t min_position_aps = 3;
     double position_interval_s = 1.0;         // one WiFi fix per this much UTC time
     double position_window_s = 0.5;           // the beacons of one fix: the latest this long
     double gnss_fresh_s = 2.0;                // GNSS this recent wins unless WiFi's σ is smaller
     bool share_observations = true;           // publish our pseudoranges on the peer link
+    // After a good batch solve, an EKF (engine/ap_tracker) refines the AP and
+    // follows its clock. Opt-in: on the Table 4-1 scenarios it did not beat the
+    // batch solve yet (docs/wifi-chain.md).
+    bool track_after_lock = false;
+    ApTrackerConfig tracker;
+    double lock_max_sigma_m = 5.0;            // lock: horizontal 1σ of the batch solution ...
+    double lock_max_hdop = 4.0;               // ... its HDOP ...
+    std::size_t lock_min_pseudoranges = 20;   // ... its size ...
+    std::size_t lock_min_references = 5;      // ... (at most the locator's maximum) ...
+    double lock_min_cross_spread_m = 5.0;     // ... and references well off one line (no mirror)
 };
 
 // Thesis §4.5 Table 4-1 tests (1: 3 positions kept; 2: 7 positions, dynamic
@@ -100,13 +112,15 @@ struct WifiCounters {
     std::uint64_t ranges = 0;                 // FTM ranges received
     std::uint64_t position_attempts = 0;
     std::uint64_t positions = 0;              // WiFi fixes made
-    std::uint64_t positions_published = 0;    // ... and chosen by the arbiter
+    std::uint64_t locks = 0;                  // batch solutions handed to the tracker
+    std::uint64_t tracker_updates = 0;
+    std::uint64_t tracker_gated = 0;
+    std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
 };
 
-// Events the chain hands back to the engine.
+// What a beacon gives back to the engine.
 struct WifiOutput {
     std::optional<Fix> fix;                          // a WiFi position candidate
-    std::vector<PeerApObservation> to_share;         // own pseudoranges for the peer link
 };
 
 class WifiChain {
@@ -116,8 +130,10 @@ public:
     // A beacon with its device's clock mapping (nullopt: not mapped yet).
     WifiOutput on_beacon(const hal::WifiBeacon& beacon, const std::optional<ClockMapping>& mapping,
                          const std::optional<LocalFrame>& frame);
-    // One of this engine's own GNSS fixes (its position is a reference).
-    void on_gnss_fix(const Fix& fix);
+    // One of this engine's own GNSS fixes: the beacons since the previous fix
+    // become pseudoranges at the interpolated positions. Returns them for the
+    // peer link (empty unless share_observations).
+    std::vector<PeerApObservation> on_gnss_fix(const Fix& fix, const LocalFrame& frame);
     void on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping);
     // A peer's pseudorange (its position in WGS84, converted with `frame`).
     void on_peer_observation(const std::string& sender, const PeerApObservation& obs,
@@ -133,35 +149,67 @@ public:
     std::uint64_t revision() const { return revision_; }
     const ApLocator* locator(const hal::MacAddress& bssid) const;
     const ApClockSync* sync(const hal::MacAddress& bssid) const;
+    const ApTracker* tracker(const hal::MacAddress& bssid) const;
     const WifiCounters& counters() const { return counters_; }
     const WifiChainConfig& config() const { return config_; }
 
 private:
+    // A device's GNSS fix as a reference candidate.
+    struct TimedFix {
+        std::int64_t t_utc_ns = 0;
+        Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
+    };
+    struct WaitingBeacon {           // heard after the latest fix: paired at the next one
+        hal::MacAddress bssid{};
+        BeaconTiming timing;
+    };
+    struct RecentRange {             // a synced range for the next position
+        hal::MacAddress bssid{};
+        std::int64_t t_utc_ns = 0;
+        ApRangeInput range;
+        bool common_clock = false;   // the receive time went through the device's mapper
+    };
+    struct DeviceState {
+        std::deque<TimedFix> fixes;  // the latest two
+        std::deque<WaitingBeacon> waiting;
+        std::deque<RecentRange> recent;
+        std::optional<std::int64_t> last_position_utc_ns;
+        std::optional<Eigen::Vector2d> last_en_m;  // the latest fix of any source, a start
+        double last_up_m = 0.0;                    // the latest GNSS height: the assumed one
+    };
+
+    ApRecord& record_of(const hal::WifiBeacon& beacon);
+    std::optional<BeaconTiming> receive_timing(const hal::WifiBeacon& beacon, const ClockMapping& mapping,
+                                               bool& common_clock);
+    bool located_for_use(const hal::MacAddress& bssid) const;
+    std::optional<Eigen::Vector3d> position_at(const DeviceState& dev, std::int64_t t_ns) const;
+    void update_sync(const hal::MacAddress& bssid, const DeviceState& dev, BeaconTiming timing);
+    void remember_range(const hal::MacAddress& bssid, DeviceState& dev, const BeaconTiming& timing,
+                        bool common_clock);
+    std::optional<Fix> try_position(const std::string& device, DeviceState& dev, const LocalFrame& frame,
+                                    hal::MonoTime t_mono, std::int64_t t_utc_ns);
+    ApObservation observation(const std::string& device, const WaitingBeacon& w, const TimedFix& before,
+                              const TimedFix& after) const;
+    void locate(const hal::MacAddress& bssid, const ApObservation& obs);
+    void apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locator) const;
+    void solve_changed();
+    void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, std::int64_t t_ns);
+    bool tracking(const hal::MacAddress& bssid) const;
+    void apply_loads(const LocalFrame& frame);
+    void touch(ApRecord& record) { record.revision = ++revision_; }
+
     WifiChainConfig config_;
     WifiCounters counters_;
     std::map<hal::MacAddress, ApRecord> records_;
     std::map<hal::MacAddress, ApClockSync> syncs_;
     std::map<hal::MacAddress, ApLocator> locators_;
-    std::uint64_t revision_ = 0;
-    // Per device: its recent fixes and the beacons waiting for the next fix.
-    struct Timed {
-        std::int64_t t_utc_ns = 0;
-        Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
-        Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
-    };
-    struct Waiting {
-        hal::MacAddress bssid{};
-        BeaconTiming timing;
-    };
-    struct DeviceState {
-        std::deque<Timed> fixes;          // the latest two
-        std::deque<Waiting> waiting;      // beacons after the latest fix
-        std::deque<std::pair<hal::MacAddress, BeaconTiming>> recent;  // for positioning
-        std::optional<std::int64_t> last_position_utc_ns;
-        std::optional<Fix> last_gnss;
-    };
+    std::map<hal::MacAddress, ApTracker> trackers_;
+    std::map<hal::MacAddress, std::int64_t> pending_solve_;  // bssid → latest observation time
     std::map<std::string, DeviceState> devices_;
     std::vector<StoredAp> pending_loads_;     // waiting for the local frame
+    std::uint64_t revision_ = 0;
+    std::int64_t last_peer_solve_ns_ = 0;
 };
 
 }  // namespace seampos::engine

@@ -3,21 +3,36 @@
 # gpsd regression, daemon integration with real gpsd clients, pty), the
 # whole suite again under ASan+UBSan, and a short run of every fuzz target.
 # Installs the Debian packages first, so it works on a fresh Debian 12 machine.
+# Every stage's wall time goes to build/ci-stage-times.txt (docs/ci.md), so a
+# slow CI run shows where its time went.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-scripts/install-deps.sh
+times_file=build/ci-stage-times.txt
+mkdir -p build
+: > "${times_file}"
+stage() {
+    local name=$1; shift
+    local start=$SECONDS
+    "$@"
+    printf '%-16s %5d s\n' "${name}" $((SECONDS - start)) >> "${times_file}"
+}
+
+stage deps scripts/install-deps.sh
 
 jobs=$(nproc)
 run_preset() {
     local preset=$1; shift
     echo "==> ${preset}: configure, build, test"
-    cmake --preset "${preset}" >/dev/null
-    cmake --build --preset "${preset}" -j "${jobs}"
-    ctest --preset "${preset}" -j "${jobs}" "$@"
+    stage "${preset}-configure" cmake --preset "${preset}" >/dev/null
+    stage "${preset}-build" cmake --build --preset "${preset}" -j "${jobs}"
+    stage "${preset}-test" ctest --preset "${preset}" -j "${jobs}" "$@"
 }
 
 run_preset asan
 run_preset fuzz
+echo "==> stage times so far (all of them end up in ${times_file})"
+cat "${times_file}"
 # The full suite last, so its summary is the closing line.
 run_preset default
+printf '%-16s %5d s\n' total "${SECONDS}" >> "${times_file}"

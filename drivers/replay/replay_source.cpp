@@ -56,6 +56,16 @@ ReplaySource::ReplaySource(fs::path dir, ReplayOptions options, hal::Measurement
         }
         has_wifi_ = true;
     }
+    if (entry.has_stream(kFtmPcapFile)) {
+        try {
+            // Bad records (not netlink, unparseable, before the family record) are
+            // dropped and counted in ftm_counters_; only a non-netlink file throws.
+            ftm_ = wifi::nl80211::read_ftm_pcap(dir_ / device_ / kFtmPcapFile, device_, ftm_counters_);
+        } catch (const std::runtime_error& e) {
+            throw RecordingError(e.what());
+        }
+        has_ftm_ = true;
+    }
     gnss::NmeaStreamOptions nmea_options;
     nmea_options.epoch.initial_date = entry.nmea_initial_date;
     decoder_.emplace(device_, sink_, nmea_options);
@@ -63,13 +73,14 @@ ReplaySource::ReplaySource(fs::path dir, ReplayOptions options, hal::Measurement
 }
 
 // Merges the files by recorded time; each file keeps its own order. On equal
-// times NMEA goes first, then PPS, then WiFi.
+// times NMEA goes first, then PPS, then WiFi, then FTM.
 void ReplaySource::build_timeline() {
-    timeline_.reserve(nmea_.records.size() + pps_.size() + wifi_.size());
+    timeline_.reserve(nmea_.records.size() + pps_.size() + wifi_.size() + ftm_.size());
     std::size_t i = 0;
     std::size_t j = 0;
     std::size_t k = 0;
-    while (i < nmea_.records.size() || j < pps_.size() || k < wifi_.size()) {
+    std::size_t f = 0;
+    while (i < nmea_.records.size() || j < pps_.size() || k < wifi_.size() || f < ftm_.size()) {
         std::optional<Item> best;
         const auto consider = [&best](hal::MonoTime t, Stream s, std::size_t index) {
             if (!best || t < best->t) best = Item{t, s, index};
@@ -77,11 +88,13 @@ void ReplaySource::build_timeline() {
         if (i < nmea_.records.size()) consider(nmea_.records[i].t_rx, Stream::Nmea, i);
         if (j < pps_.size()) consider(pps_[j].t_assert, Stream::Pps, j);
         if (k < wifi_.size()) consider(hal::mono_from_ns(wifi_[k].t_ns), Stream::Wifi, k);
+        if (f < ftm_.size()) consider(ftm_[f].t, Stream::Ftm, f);
         timeline_.push_back(*best);
         switch (best->stream) {
             case Stream::Nmea: ++i; break;
             case Stream::Pps: ++j; break;
             case Stream::Wifi: ++k; break;
+            case Stream::Ftm: ++f; break;
         }
     }
 }
@@ -134,6 +147,10 @@ void ReplaySource::emit(const Item& item) {
             if (beacon) sink_.on_measurement(std::move(*beacon));
             return;
         }
+        case Stream::Ftm:
+            ++ftm_ranges_emitted_;
+            sink_.on_measurement(ftm_[item.index]);
+            return;
         case Stream::Nmea: emit_nmea(nmea_.records[item.index]); return;
     }
 }
@@ -171,6 +188,15 @@ hal::Counters ReplaySource::counters() const {
                                {"wifi_bad_fcs", w.bad_fcs},
                                {"wifi_bad_vendor_ie", w.bad_vendor_ie},
                                {"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U}});
+    }
+    if (has_ftm_) {
+        const wifi::nl80211::FtmPcapCounters& c = ftm_counters_;
+        out.insert(out.end(), {{"ftm_records", c.records},
+                               {"ftm_results", c.results},
+                               {"ftm_ranges", ftm_ranges_emitted_},
+                               {"ftm_ranges_total", c.ranges},
+                               {"ftm_failed_peers", c.failed_peers},
+                               {"ftm_bad_records", c.bad_records}});
     }
     return out;
 }

@@ -1,7 +1,9 @@
 // A recording folder as a source: the device's gnss.nmea lines go through the same
 // NmeaStreamDecoder a live tty uses, pps.csv rows become PpsEdge, wifi.pcap
 // frames go through the same decode_monitor_frame a live monitor interface uses
-// (the pcap record time is the device's CLOCK_MONOTONIC receive time).
+// (the pcap record time is the device's CLOCK_MONOTONIC receive time), and
+// ftm.pcap nl80211 peer-measurement results go through the same parser the live
+// wifi-ftm source uses (nl80211::read_ftm_pcap) and become WifiRange.
 // Measurements carry the RECORDED times; only the pacing follows the real
 // monotonic clock.
 #pragma once
@@ -15,6 +17,7 @@
 #include "drivers/gnss/nmea_stream.hpp"
 #include "drivers/replay/recording.hpp"
 #include "drivers/wifi/monitor_frame.hpp"
+#include "drivers/wifi/nl80211_pcap.hpp"
 #include "drivers/wifi/pcap_file.hpp"
 #include "hal/source.hpp"
 
@@ -29,6 +32,8 @@ struct ReplayOptions {
 
 // The device's beacon capture in a recording (docs/recording-format.md, docs/wifi.md).
 inline constexpr std::string_view kWifiPcapFile = "wifi.pcap";
+// The device's FTM results (docs/recording-format.md, docs/nl80211.md).
+inline constexpr std::string_view kFtmPcapFile = "ftm.pcap";
 
 // Same as the live driver: an epoch still open after this much silence is emitted.
 inline constexpr hal::Duration kNmeaSilenceFlush = std::chrono::milliseconds(1500);
@@ -57,9 +62,9 @@ public:
     hal::Counters counters() const override;
 
 private:
-    // One timeline entry: an NMEA line (index into nmea_.records), a PPS edge or a
-    // wifi.pcap record.
-    enum class Stream : std::uint8_t { Nmea, Pps, Wifi };
+    // One timeline entry: an NMEA line (index into nmea_.records), a PPS edge, a
+    // wifi.pcap record or an FTM range (one successful peer of an ftm.pcap result).
+    enum class Stream : std::uint8_t { Nmea, Pps, Wifi, Ftm };
     struct Item {
         hal::MonoTime t;
         Stream stream = Stream::Nmea;
@@ -82,6 +87,10 @@ private:
     bool has_wifi_ = false;
     bool wifi_truncated_tail_ = false;  // wifi.pcap ends inside a record (a writer killed mid-record)
     wifi::FrameCounters wifi_counters_;
+    std::vector<hal::WifiRange> ftm_;
+    bool has_ftm_ = false;
+    wifi::nl80211::FtmPcapCounters ftm_counters_;
+    std::uint64_t ftm_ranges_emitted_ = 0;
     ReadReport report_;  // nmea and pps files together
     std::vector<Item> timeline_;
     std::optional<gnss::NmeaStreamDecoder> decoder_;

@@ -9,5 +9,6 @@ target_sources(seampos_drivers PRIVATE
     wifi/nl80211_parse.cpp
     wifi/nl80211_socket.cpp
     wifi/nl80211_pcap.cpp
-    wifi/monitor_source.cpp)
+    wifi/monitor_source.cpp
+    wifi/ftm_source.cpp)
 target_link_libraries(seampos_drivers PUBLIC PkgConfig::LIBNL3 PRIVATE PkgConfig::LIBPCAP)

@@ -198,9 +198,11 @@ TEST(ApMapStore, ForeignDatabaseIsRefused) {
 
 TEST(ApMapStore, UnopenableFileFailsWithoutThrowing) {
     test::ApMapTempDir dir;
-    ApMapStore store(dir / "missing-folder" / "aps.sqlite");
+    // A missing folder is made; one that cannot be (a plain file in the way) fails.
+    std::ofstream(dir / "not-a-folder") << "x";
+    ApMapStore store(dir / "not-a-folder" / "aps.sqlite");
     EXPECT_EQ(store.state(), ApMapOpenState::Failed);
-    EXPECT_NE(store.last_error().find("cannot open"), std::string::npos) << store.last_error();
+    EXPECT_NE(store.last_error().find("cannot"), std::string::npos) << store.last_error();
     auto e = test::make_entry(1, 0);
     EXPECT_FALSE(store.upsert(e));
     EXPECT_GE(store.counters().errors, 2u);

@@ -20,3 +20,15 @@ target_compile_definitions(test_daemon_integration PRIVATE
 add_dependencies(test_daemon_integration seamposd demo_recording)
 gtest_discover_tests(test_daemon_integration DISCOVERY_TIMEOUT 30
     PROPERTIES LABELS integration TIMEOUT 120)
+
+# The WiFi chain through seamposd: a simulated Table 4-1 recording, ?APMAP on
+# the real socket, the AP map across a restart and a kill -9 (docs/ap-map.md).
+add_executable(test_daemon_wifi test_wifi_integration.cpp harness.cpp)
+target_link_libraries(test_daemon_wifi PRIVATE seampos_daemon_lib nlohmann_json::nlohmann_json
+    seampos_test_support seampos_warnings)
+target_compile_definitions(test_daemon_wifi PRIVATE
+    SEAMPOSD_PATH="$<TARGET_FILE:seamposd>"
+    SEAMPOS_TOOL_PATH="$<TARGET_FILE:seampos>")
+add_dependencies(test_daemon_wifi seamposd seampos)
+gtest_discover_tests(test_daemon_wifi DISCOVERY_TIMEOUT 30
+    PROPERTIES LABELS integration TIMEOUT 120)

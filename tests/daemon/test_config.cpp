@@ -165,3 +165,109 @@ TEST(Cli, UsageErrorsExitNonZero) {
     ASSERT_TRUE(std::holds_alternative<int>(b));
     EXPECT_NE(std::get<int>(b), 0);
 }
+
+TEST(ConfigWifi, ReadsEveryKeyOfEngineWifi) {
+    const Config c = parse_config(R"(
+[daemon]
+ap_map = "/tmp/somewhere/apmap.sqlite"
+[engine.wifi]
+enabled = false
+rx_clock = "monotonic"
+max_locating_sigma_ns = 500.0
+max_reference_sigma_m = 5
+max_ap_sigma_m = 12.5
+min_position_aps = 4
+position_interval_s = 2.0
+gnss_fresh_s = 3.0
+share_observations = false
+max_references = 5
+policy = "keep-first"
+clock_window_s = 20.0
+resync_interval_s = 30.0
+loss = "huber"
+)", "test.toml");
+    const auto& w = c.engine.wifi;
+    EXPECT_EQ(c.daemon.ap_map, "/tmp/somewhere/apmap.sqlite");
+    EXPECT_TRUE(c.daemon.ap_map_given);
+    EXPECT_FALSE(w.enabled);
+    EXPECT_EQ(w.rx_clock, seampos::engine::RxTimestampClock::Monotonic);
+    EXPECT_DOUBLE_EQ(w.max_locating_sigma_ns, 500.0);
+    EXPECT_DOUBLE_EQ(w.max_reference_sigma_m, 5.0);
+    EXPECT_DOUBLE_EQ(w.max_ap_sigma_m, 12.5);
+    EXPECT_EQ(w.min_position_aps, 4u);
+    EXPECT_DOUBLE_EQ(w.position_interval_s, 2.0);
+    EXPECT_DOUBLE_EQ(w.gnss_fresh_s, 3.0);
+    EXPECT_FALSE(w.share_observations);
+    EXPECT_EQ(w.locator.max_references, 5u);
+    EXPECT_EQ(w.locator.policy, seampos::engine::ReferencePolicy::KeepFirst);
+    EXPECT_DOUBLE_EQ(w.locator.clock_window_s, 20.0);
+    EXPECT_DOUBLE_EQ(w.sync.resync_interval_s, 30.0);
+    EXPECT_EQ(w.locator.loss, seampos::engine::RobustLoss::Huber);
+}
+
+TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
+    const Config d;
+    EXPECT_EQ(d.daemon.ap_map, seampos::daemon::kDefaultApMapFile);
+    EXPECT_FALSE(d.daemon.ap_map_given);
+    const auto path = std::filesystem::path(SEAMPOS_SOURCE_DIR) / "config" / "seampos.toml";
+    const Config c = seampos::daemon::load_config(path);
+    const seampos::engine::WifiChainConfig w;
+    EXPECT_EQ(c.daemon.ap_map, d.daemon.ap_map);
+    EXPECT_EQ(c.engine.wifi.enabled, w.enabled);
+    EXPECT_EQ(c.engine.wifi.rx_clock, w.rx_clock);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.max_locating_sigma_ns, w.max_locating_sigma_ns);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.max_ap_sigma_m, w.max_ap_sigma_m);
+    EXPECT_EQ(c.engine.wifi.min_position_aps, w.min_position_aps);
+    EXPECT_EQ(c.engine.wifi.locator.max_references, w.locator.max_references);
+    EXPECT_EQ(c.engine.wifi.locator.policy, w.locator.policy);
+    EXPECT_EQ(c.engine.wifi.locator.loss, w.locator.loss);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.locator.clock_window_s, w.locator.clock_window_s);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, w.sync.resync_interval_s);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.gnss_fresh_s, w.gnss_fresh_s);
+}
+
+TEST(ConfigWifi, ThesisTestIsAPresetTheOtherKeysRefine) {
+    for (int t = 1; t <= 4; ++t) {
+        const Config c = parse_config("[engine.wifi]\nthesis_test = " + std::to_string(t) + "\n", "t.toml");
+        const auto want = seampos::engine::waploc_thesis_test(t);
+        EXPECT_EQ(c.engine.wifi.locator.max_references, want.locator.max_references) << t;
+        EXPECT_EQ(c.engine.wifi.locator.policy, want.locator.policy) << t;
+        EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, want.sync.resync_interval_s) << t;
+        EXPECT_DOUBLE_EQ(c.engine.wifi.locator.clock_window_s, want.locator.clock_window_s) << t;
+    }
+    // Written before the preset in the file, max_references still wins over it.
+    const Config c = parse_config("[engine.wifi]\nmax_references = 9\nthesis_test = 4\n", "t.toml");
+    EXPECT_EQ(c.engine.wifi.locator.max_references, 9u);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, 10.0);
+}
+
+TEST(ConfigWifi, ErrorsNameFileLineAndKey) {
+    auto e = expect_error("[engine.wifi]\nthesis_test = 5\n");
+    EXPECT_EQ(e.line, 2u);
+    EXPECT_EQ(e.key, "engine.wifi.thesis_test");
+    e = expect_error("[engine.wifi]\n\nrx_clock = \"gps\"\n");
+    EXPECT_EQ(e.line, 3u);
+    EXPECT_EQ(e.key, "engine.wifi.rx_clock");
+    EXPECT_NE(std::string(e.what()).find("\"monotonic\""), std::string::npos) << e.what();
+    e = expect_error("[engine.wifi]\npolicy = \"best\"\n");
+    EXPECT_EQ(e.key, "engine.wifi.policy");
+    e = expect_error("[engine.wifi]\nloss = 3\n");
+    EXPECT_EQ(e.key, "engine.wifi.loss");
+    e = expect_error("[engine.wifi]\nmin_position_aps = 2\n");
+    EXPECT_EQ(e.key, "engine.wifi.min_position_aps");
+    e = expect_error("[engine.wifi]\nmax_refrences = 3\n");
+    EXPECT_EQ(e.key, "engine.wifi.max_refrences");
+    EXPECT_NE(std::string(e.what()).find("test.toml:2"), std::string::npos) << e.what();
+    e = expect_error("[daemon]\nap_map = 3\n");
+    EXPECT_EQ(e.key, "daemon.ap_map");
+}
+
+TEST(ConfigWifi, ApMapOnTheCommandLine) {
+    const char* argv[] = {"seamposd", "--ap-map", "", "--socket", "/tmp/s.sock"};
+    const auto parsed = seampos::daemon::parse_cli(5, argv);
+    ASSERT_TRUE(std::holds_alternative<seampos::daemon::CliOptions>(parsed));
+    Config c;
+    seampos::daemon::apply_cli(c, std::get<seampos::daemon::CliOptions>(parsed));
+    EXPECT_EQ(c.daemon.ap_map, "");
+    EXPECT_TRUE(c.daemon.ap_map_given);
+}

@@ -251,3 +251,59 @@ TEST(FormatUtc, MillisecondsAndNegativeTimes) {
     EXPECT_EQ(proto::format_utc(seampos::hal::utc_from_ns(1'999'999'999)), "1970-01-01T00:00:01.999Z");
     EXPECT_EQ(proto::format_utc(seampos::hal::utc_from_ns(-1'000'000)), "1969-12-31T23:59:59.999Z");
 }
+
+TEST(ApMapProtocol, ApMapRequestAndItsErrors) {
+    EXPECT_EQ(ok("?APMAP;").command, proto::Command::ApMap);
+    EXPECT_EQ(ok("?APMAP").command, proto::Command::ApMap);
+    EXPECT_NE(err(R"(?APMAP={"bssid":"x"};)").find("takes no arguments"), std::string::npos);
+    EXPECT_NE(err("?APMAPS;").find("Unrecognized"), std::string::npos);
+}
+
+TEST(ApMapProtocol, WatchApMapIsReadAppliedAndEchoedOnlyWhenOn) {
+    const auto r = ok(R"(?WATCH={"enable":true,"apmap":true};)");
+    EXPECT_EQ(r.watch.apmap, true);
+    EXPECT_NE(err(R"(?WATCH={"apmap":1};)").find("apmap"), std::string::npos);
+    proto::WatchState s;
+    EXPECT_FALSE(parse_line(proto::encode_watch(s)).contains("apmap"));  // gpsd's WATCH unchanged
+    proto::apply_watch(s, r.watch);
+    EXPECT_TRUE(s.apmap);
+    EXPECT_TRUE(s.json);
+    EXPECT_EQ(parse_line(proto::encode_watch(s))["apmap"], true);
+    proto::apply_watch(s, ok(R"(?WATCH={"apmap":false})").watch);
+    EXPECT_FALSE(s.apmap);
+}
+
+TEST(ApMapProtocol, StatusCarriesWifiAndStoreCounters) {
+    proto::StatusSnapshot s;
+    s.wifi = {{"beacons", 12}, {"positions", 3}};
+    proto::ApMapStatus m;
+    m.file = "/tmp/a.sqlite";
+    m.state = "open";
+    m.entries = 4;
+    m.last_revision = 17;
+    m.counters = {{"commits", 2}};
+    s.ap_map = m;
+    const json st = parse_line(proto::encode_status(s));
+    EXPECT_EQ(st["wifi"]["beacons"], 12);
+    EXPECT_EQ(st["wifi"]["positions"], 3);
+    EXPECT_EQ(st["ap_map"]["file"], "/tmp/a.sqlite");
+    EXPECT_EQ(st["ap_map"]["state"], "open");
+    EXPECT_EQ(st["ap_map"]["entries"], 4);
+    EXPECT_EQ(st["ap_map"]["last_revision"], 17);
+    EXPECT_EQ(st["ap_map"]["counters"]["commits"], 2);
+    EXPECT_FALSE(st["ap_map"].contains("last_error"));
+    s.ap_map.reset();
+    EXPECT_FALSE(parse_line(proto::encode_status(s)).contains("ap_map"));
+}
+
+TEST(ApMapProtocol, WifiFixIsATpvMarkedWifi) {
+    auto f = sample_fix();
+    f.source = seampos::engine::FixSource::Wifi;
+    f.mode = seampos::hal::FixMode::Fix2D;
+    const json j = parse_line(proto::encode_tpv(f));
+    EXPECT_EQ(j["class"], "TPV");
+    EXPECT_EQ(j["source"], "wifi");
+    EXPECT_EQ(j["mode"], 2);
+    EXPECT_DOUBLE_EQ(j["lat"].get<double>(), 51.5);
+    EXPECT_FALSE(j.contains("altHAE"));
+}

@@ -3,6 +3,7 @@ add_executable(test_engine_wifi
     test_allan.cpp
     test_sync.cpp
     test_waploc.cpp
-    test_wifi_position.cpp)
+    test_wifi_position.cpp
+    test_wifi_chain.cpp)
 target_link_libraries(test_engine_wifi PRIVATE seampos_engine seampos_test_support seampos_warnings)
 gtest_discover_tests(test_engine_wifi PROPERTIES LABELS unit)

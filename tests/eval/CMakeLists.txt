@@ -3,7 +3,12 @@ add_executable(test_crlb test_crlb.cpp)
 target_link_libraries(test_crlb PRIVATE seampos_engine seampos_test_support seampos_warnings)
 gtest_discover_tests(test_crlb PROPERTIES LABELS unit)
 
-add_executable(test_eval test_metrics.cpp test_eval_demo.cpp test_eval_sim.cpp)
+add_executable(test_eval test_metrics.cpp test_eval_demo.cpp test_eval_sim.cpp test_eval_aps.cpp)
 target_link_libraries(test_eval PRIVATE seampos_eval seampos_test_support seampos_warnings)
 add_dependencies(test_eval demo_recording)
 gtest_discover_tests(test_eval PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
+# A short simulated Table 4-1 recording through seampos eval (AP scoring, the four test runs).
+add_executable(test_eval_wifi test_eval_wifi.cpp)
+target_link_libraries(test_eval_wifi PRIVATE seampos_eval seampos_test_support seampos_warnings)
+gtest_discover_tests(test_eval_wifi PROPERTIES LABELS integration DISCOVERY_TIMEOUT 30)

@@ -178,7 +178,7 @@ TEST(ScenarioBundled, EveryFileLoadsAndSaysWhatItReproduces) {
         EXPECT_FALSE(s.reproduces.empty());
         EXPECT_FALSE(s.notes.empty());
         EXPECT_FALSE(s.devices.empty());
-        if (s.name != "gnss-open-sky") {
+        if (s.name != "gnss-open-sky" && s.name.rfind("bench-", 0) != 0) {  // benchmarks reproduce nothing
             EXPECT_FALSE(s.thesis.empty());
         }
     }

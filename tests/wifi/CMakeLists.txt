@@ -25,3 +25,4 @@ target_link_libraries(test_wifi_sim_roundtrip PRIVATE seampos_drivers seampos_si
 gtest_discover_tests(test_wifi_sim_roundtrip PROPERTIES LABELS unit)
 
 include(nl80211.cmake)
+include(ftm.cmake)

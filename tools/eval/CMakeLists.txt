@@ -1,6 +1,7 @@
 # `seampos eval`: replay a recording through one engine per device and score it.
 add_library(seampos_eval STATIC
     eval.cpp
+    eval_aps.cpp
     eval_command.cpp
     eval_metrics.cpp
     eval_peer_bus.cpp

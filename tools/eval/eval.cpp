@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 
+#include "tools/eval/eval_aps.hpp"
 #include "tools/eval/eval_metrics.hpp"
 #include "tools/eval/eval_replay.hpp"
 #include "tools/eval/eval_score.hpp"
@@ -24,7 +25,7 @@ constexpr std::int64_t kDefaultGnssPeriod_ns = hal::kNsPerSecond;  // without a 
 
 struct Inputs {
     drivers::replay::Manifest manifest;
-    std::optional<sim::Scenario> scenario;
+    std::shared_ptr<const sim::Scenario> scenario;
     std::map<std::string, DeviceTruth> truth;
     std::vector<ApTruth> aps;
     std::int64_t period_ns = kDefaultGnssPeriod_ns;
@@ -42,13 +43,15 @@ Inputs read_inputs(const fs::path& dir) {
     if (in.manifest.aps && fs::exists(dir / *in.manifest.aps)) in.aps = read_aps(dir / *in.manifest.aps);
     const fs::path copy = dir / sim::kScenarioCopy;
     if (fs::exists(copy)) {
-        in.scenario = sim::load_scenario(copy);
+        in.scenario = std::make_shared<const sim::Scenario>(sim::load_scenario(copy));
         if (in.scenario->gnss.rate_hz > 0.0) {
             in.period_ns = std::llround(1e9 / in.scenario->gnss.rate_hz);
         }
         in.noise.world = std::make_shared<const sim::World>(*in.scenario, in.scenario->seed);
         in.noise.error_model = in.scenario->error_model;
+        in.noise.scenario = in.scenario;
     }
+    for (const auto& ap : in.aps) in.noise.ap_truth[upper(ap.bssid)] = ap.enu_m;
     return in;
 }
 
@@ -62,18 +65,19 @@ json group(const std::vector<ScoredFix>& fixes, const std::vector<GridEpoch>& ep
     return to_json(compute_metrics(f, e, period_ns));
 }
 
-json groups(const std::vector<ScoredFix>& fixes, const std::vector<GridEpoch>& epochs,
-            const Inputs& in, const EvalOptions& options, json& out) {
+json groups(const std::vector<ScoredFix>& fixes, const std::vector<ScoredFix>& module_fixes,
+            const std::vector<GridEpoch>& epochs, const Inputs& in, const EvalOptions& options, json& out) {
     const auto all = [](const auto&) { return true; };
     out["overall"] = group(fixes, epochs, in.period_ns, all, all);
     std::set<std::string> modules(options.modules.begin(), options.modules.end());
     std::set<std::string> zones;
     std::set<std::string> devices;
-    for (const auto& f : fixes) { modules.insert(f.source); zones.insert(f.zone); }
+    for (const auto& f : fixes) zones.insert(f.zone);
+    for (const auto& f : module_fixes) modules.insert(f.source);
     for (const auto& e : epochs) { zones.insert(e.zone); devices.insert(e.device); }
     for (const auto& d : in.manifest.devices) devices.insert(d.id);
     for (const auto& m : modules) {
-        out["by_module"][m] = group(fixes, epochs, in.period_ns, [&](const ScoredFix& f) { return f.source == m; }, all);
+        out["by_module"][m] = group(module_fixes, epochs, in.period_ns, [&](const ScoredFix& f) { return f.source == m; }, all);
     }
     for (const auto& z : zones) {
         out["by_zone"][z] = group(fixes, epochs, in.period_ns, [&](const ScoredFix& f) { return f.zone == z; },
@@ -102,16 +106,6 @@ json scenario_json(const Inputs& in, const fs::path& dir) {
     for (const auto& d : in.manifest.devices) s["devices"].push_back(d.id);
     s["gnss_period_s"] = static_cast<double>(in.period_ns) * 1e-9;
     return s;
-}
-
-json aps_json(const Inputs& in) {
-    json out = json::array();
-    // The engine has no AP map yet (waploc, issue 5): every estimate is null.
-    for (const auto& ap : in.aps) {
-        out.push_back({{"bssid", ap.bssid}, {"true_enu_m", {ap.enu_m.x(), ap.enu_m.y(), ap.enu_m.z()}},
-                       {"est_enu_m", nullptr}, {"error_m", nullptr}});
-    }
-    return out;
 }
 
 std::int64_t first_truth_ns(const Inputs& in) {
@@ -158,31 +152,111 @@ double device_seconds(const Inputs& in, const ReplayRun& run) {
     return s;
 }
 
+// The Table 4-1 tests the scenario's thesis rows ask for ("test N" in a label).
+std::set<int> thesis_tests(const Inputs& in) {
+    std::set<int> out;
+    if (!in.scenario) return out;
+    for (const auto& r : in.scenario->thesis) {
+        if (auto n = thesis_test_of(r.label)) out.insert(*n);
+    }
+    return out;
+}
+
+// Thesis §3.5.2 positions the phone from APs whose positions are known: rows
+// labelled "known AP(s)" (or --known-aps) load aps.csv into every engine.
+bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
+    if (options.known_aps) return true;
+    if (!in.scenario) return false;
+    for (const auto& r : in.scenario->thesis) {
+        if (upper(r.label).find("KNOWN AP") != std::string::npos) return true;
+    }
+    return false;
+}
+
+ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test) {
+    ReplayOptions r;
+    r.wifi = test ? engine::waploc_thesis_test(*test) : engine::WifiChainConfig{};
+    r.ap_truth = in.noise.ap_truth;
+    if (wants_known_aps(in, options) && in.manifest.origin) r.known_aps = in.aps;
+    return r;
+}
+
+json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
+    const auto& l = r.wifi.locator;
+    return {{"test", test ? json(*test) : json(nullptr)},
+            {"policy", l.policy == engine::ReferencePolicy::KeepFirst ? "keep-first" : "replace-by-hdop"},
+            {"max_references", l.max_references}, {"clock_window_s", l.clock_window_s},
+            {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()}};
+}
+
+std::vector<ApSample> all_samples(const ReplayRun& run) {
+    std::vector<ApSample> out;
+    for (const auto& d : run.devices) out.insert(out.end(), d.ap_samples.begin(), d.ap_samples.end());
+    return out;
+}
+
+// The AP figures of one run: {"config", "ap_overall", "aps": [per AP]}.
+json ap_json(const Inputs& in, const ReplayRun& run, const ReplayOptions& r, std::optional<int> test) {
+    const ApMetrics m = ap_metrics(all_samples(run), in.aps, first_truth_ns(in));
+    json rows = json::array();
+    for (const auto& row : m.rows) rows.push_back(to_json(row));
+    return {{"config", wifi_config_json(r, test)}, {"ap_overall", to_json(m.overall)}, {"aps", rows}};
+}
+
+// One replay per Table 4-1 test the rows name (the primary run when it is that test).
+json wifi_tests_json(const fs::path& dir, const Inputs& in, const EvalOptions& options,
+                     const json& primary_aps) {
+    json out = json::object();
+    for (int n : thesis_tests(in)) {
+        if (options.wifi_test == n) {
+            out[std::to_string(n)] = primary_aps;
+            continue;
+        }
+        const auto r = replay_options(in, options, n);
+        out[std::to_string(n)] = ap_json(in, replay_recording(dir, in.manifest, r), r, n);
+    }
+    return out;
+}
+
+json run_json(const Inputs& in, const ReplayRun& run, const ScoreCounts& counts, double wall_s) {
+    const double dev_s = device_seconds(in, run);
+    std::size_t module_fixes = 0, samples = 0;
+    for (const auto& d : run.devices) { module_fixes += d.module_fixes.size(); samples += d.ap_samples.size(); }
+    return {{"devices", run.devices.size()}, {"device_seconds", dev_s}, {"wall_s", wall_s},
+            {"device_seconds_per_s", wall_s > 0.0 ? json(dev_s / wall_s) : json(nullptr)},
+            {"measurements", run.measurements}, {"peer_published", run.peer_published},
+            {"peer_delivered", run.peer_delivered}, {"fixes_scored", counts.scored},
+            {"fixes_outside_truth", counts.outside_truth}, {"fixes_undated", counts.undated},
+            {"fixes_filtered", counts.filtered}, {"module_fixes", module_fixes}, {"ap_samples", samples}};
+}
+
 }  // namespace
 
 json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
     const auto wall0 = std::chrono::steady_clock::now();
     const Inputs in = read_inputs(dir);
-    const ReplayRun run = replay_recording(dir, in.manifest);
-    ScoreCounts counts;
-    const auto fixes = score_fixes(run, in.truth, in.noise, options.modules, counts);
+    const ReplayOptions primary = replay_options(in, options, options.wifi_test);
+    const ReplayRun run = replay_recording(dir, in.manifest, primary);
+    NoiseModel noise = in.noise;
+    noise.wifi_device_bias = primary.wifi.position.estimate_device_bias;
+    ScoreCounts counts, module_counts;
+    const auto fixes = score_fixes(run, in.truth, noise, options.modules, counts);
+    const auto module_fixes = score_fixes(run, in.truth, noise, options.modules, module_counts, FixSet::Modules);
     const auto epochs = epoch_grid(in.truth, in.period_ns);
 
     json out;
     out["scenario"] = scenario_json(in, dir);
-    groups(fixes, epochs, in, options, out);
-    out["aps"] = aps_json(in);
+    groups(fixes, module_fixes, epochs, in, options, out);
+    const json primary_aps = ap_json(in, run, primary, options.wifi_test);
+    out["wifi_config"] = primary_aps["config"];
+    out["ap_overall"] = primary_aps["ap_overall"];
+    out["aps"] = primary_aps["aps"];
+    out["wifi_tests"] = wifi_tests_json(dir, in, options, primary_aps);
     out["thesis"] = in.scenario ? thesis_rows(in.scenario->thesis, out) : json::array();
     if (options.series) out["series"] = series_json(in, fixes, out["aps"]);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const double dev_s = device_seconds(in, run);
     // The only key that differs between two runs of the same recording.
-    out["run"] = {{"devices", run.devices.size()}, {"device_seconds", dev_s}, {"wall_s", wall_s},
-                  {"device_seconds_per_s", wall_s > 0.0 ? json(dev_s / wall_s) : json(nullptr)},
-                  {"measurements", run.measurements}, {"peer_published", run.peer_published},
-                  {"peer_delivered", run.peer_delivered}, {"fixes_scored", counts.scored},
-                  {"fixes_outside_truth", counts.outside_truth}, {"fixes_undated", counts.undated},
-                  {"fixes_filtered", counts.filtered}};
+    out["run"] = run_json(in, run, counts, wall_s);
     return out;
 }
 

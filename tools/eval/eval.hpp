@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,12 +15,19 @@ namespace seampos::eval {
 struct EvalOptions {
     std::vector<std::string> modules;  // empty: every module the engine ran
     bool series = false;               // add the per-epoch "series" object (for plotting)
+    // Table 4-1 test preset (1-4, engine::waploc_thesis_test) for the main run;
+    // empty: the engine's default WiFi config.
+    std::optional<int> wifi_test;
+    bool known_aps = false;            // load aps.csv into every engine (also: "known AP" rows)
 };
 
 // The evaluation as one JSON object. Keys (docs/eval.md): scenario, overall,
 // by_module, by_zone, by_device (each {rmse_m, mean_m, std_m, cep50_m, cep95_m,
-// availability, ttff_s, crlb_rmse_m, crlb_ratio, nees, epochs}), aps, thesis,
-// and with options.series:
+// availability, ttff_s, crlb_rmse_m, crlb_ratio, nees, epochs}); by_module is
+// scored from every module's own fixes, the rest from the published ones;
+// wifi_config, ap_overall, aps (per AP), wifi_tests ({"N": {config, ap_overall,
+// aps}} for the Table 4-1 tests the thesis rows name), thesis, run, and with
+// options.series:
 //   "series": {
 //     "devices": [{"id": "p0",
 //                  "truth": [[t_s, east_m, north_m, zone], ...],

@@ -15,6 +15,8 @@ struct EvalArgs {
     bool json = false;
     std::string modules;  // comma-separated
     bool series = false;
+    int wifi_test = 0;  // 0: the engine's default WiFi config
+    bool known_aps = false;
 };
 
 std::vector<std::string> split_modules(const std::string& list) {
@@ -31,6 +33,8 @@ int run_eval(const EvalArgs& args) {
     eval::EvalOptions options;
     options.modules = split_modules(args.modules);
     options.series = args.series;
+    if (args.wifi_test != 0) options.wifi_test = args.wifi_test;
+    options.known_aps = args.known_aps;
     const auto evaluation = eval::evaluate_recording(args.dir, options);
     if (args.json) {
         std::cout << evaluation.dump(2) << "\n";
@@ -51,6 +55,11 @@ Subcommand add_eval_command(CLI::App& app) {
     s.app->add_option("--modules", args->modules,
                       "score only these sources, comma-separated (gnss,wifi,sils,sils+ap,unils)");
     s.app->add_flag("--series", args->series, "add the per-epoch \"series\" object (for seampos plot)");
+    s.app->add_option("--wifi-test", args->wifi_test,
+                      "run the engine with the thesis Table 4-1 test N preset (1-4) instead of its default")
+        ->check(CLI::Range(1, 4));
+    s.app->add_flag("--known-aps", args->known_aps,
+                    "give every engine the true AP positions of aps.csv (thesis 3.5.2's known APs)");
     s.run = [args] { return run_eval(*args); };
     return s;
 }

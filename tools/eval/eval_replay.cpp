@@ -1,5 +1,7 @@
 #include "tools/eval/eval_replay.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <queue>
@@ -47,6 +49,13 @@ struct Device {
     std::unique_ptr<engine::Engine> engine;
     std::int64_t offset_ns = 0;  // added to device time to order devices against each other
     std::optional<hal::GnssSky> geometry;
+    struct Beacon {
+        std::int64_t t_rx_ns = 0;
+        HeardBeacon heard;
+    };
+    std::deque<Beacon> beacons;       // the last window_ns of beacons (WiFi fix bounds)
+    std::int64_t window_ns = 0;
+    std::optional<std::int64_t> last_second;  // UTC second last sampled
 
     // Runs the replay driver until it has emitted something or is finished.
     bool fill() {
@@ -91,35 +100,99 @@ void align_devices(std::vector<Device>& devices) {
     }
 }
 
-void record(const hal::Measurement& m, Device& d, DeviceRun& run) {
+FixRecord dated(engine::Fix fix, const Device& d) {
+    FixRecord r;
+    if (fix.t_utc) {
+        r.t_utc_ns = hal::to_ns(*fix.t_utc);
+    } else if (auto mapping = d.engine->clock_mapping(fix.device)) {
+        r.t_utc_ns = hal::to_ns(mapping->to_utc(fix.t_mono));
+    }
+    r.geometry = d.geometry;
+    if (fix.source == engine::FixSource::Wifi) {
+        const std::int64_t t = hal::to_ns(fix.t_mono);
+        for (const auto& b : d.beacons) {
+            if (b.t_rx_ns > t - d.window_ns && b.t_rx_ns <= t) r.heard.push_back(b.heard);
+        }
+    }
+    r.fix = std::move(fix);
+    return r;
+}
+
+// The decoder emits an epoch's sky right after its fix: attach it to the
+// published fix and to the module GNSS fixes of that epoch.
+void attach_sky(const hal::GnssSky& sky, Device& d, DeviceRun& run) {
+    const bool geometry = has_geometry(sky);
+    auto attach = [&](FixRecord& r) {
+        r.sky = sky;
+        if (geometry) r.geometry = sky;
+    };
+    if (!run.fixes.empty() && run.fixes.back().fix.t_mono == sky.t_rx) attach(run.fixes.back());
+    for (auto it = run.module_fixes.rbegin(); it != run.module_fixes.rend() && it->fix.t_mono == sky.t_rx; ++it) {
+        if (it->fix.source == engine::FixSource::Gnss) attach(*it);
+    }
+    if (geometry) d.geometry = sky;
+}
+
+void note_beacon(const hal::WifiBeacon& b, Device& d) {
+    const std::int64_t t = hal::to_ns(b.t_rx);
+    d.beacons.push_back({t, {bssid_text(b.bssid), b.freq_mhz}});
+    while (!d.beacons.empty() && d.beacons.front().t_rx_ns <= t - d.window_ns) d.beacons.pop_front();
+}
+
+// Every whole UTC second the device's clock crosses: its engine's located APs.
+void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {
+    const auto mapping = d.engine->clock_mapping(run.id);
+    if (!mapping) return;
+    const std::int64_t t_utc = hal::to_ns(mapping->to_utc(hal::mono_from_ns(measurement_mono_ns(m))));
+    const std::int64_t second = t_utc / hal::kNsPerSecond;
+    if (d.last_second && second <= *d.last_second) return;
+    d.last_second = second;
+    for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
+        if (!rec.location.valid) continue;
+        ApSample s{run.id, second * hal::kNsPerSecond, bssid_text(bssid), rec.location.ap_enu_m, std::nullopt};
+        const auto truth = options.ap_truth.find(s.bssid);
+        const auto* locator = d.engine->wifi().locator(bssid);
+        if (truth != options.ap_truth.end() && locator != nullptr) {
+            s.bound_m = locator->position_bound_m(truth->second);
+        }
+        run.ap_samples.push_back(std::move(s));
+    }
+}
+
+void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {
     const std::int64_t t = measurement_mono_ns(m);
     if (!run.first_mono_ns) run.first_mono_ns = t;
     run.last_mono_ns = t;
     ++run.measurements;
-    if (const auto* sky = std::get_if<hal::GnssSky>(&m)) {
-        // The decoder emits an epoch's sky right after its fix.
-        if (!run.fixes.empty() && run.fixes.back().fix.t_mono == sky->t_rx) {
-            run.fixes.back().sky = *sky;
-            if (has_geometry(*sky)) run.fixes.back().geometry = *sky;
-        }
-        if (has_geometry(*sky)) d.geometry = *sky;
-    }
+    if (const auto* sky = std::get_if<hal::GnssSky>(&m)) attach_sky(*sky, d, run);
+    if (const auto* b = std::get_if<hal::WifiBeacon>(&m)) note_beacon(*b, d);
     auto fix = d.engine->on_measurement(m);
-    if (!fix) return;
-    FixRecord r;
-    if (fix->t_utc) {
-        r.t_utc_ns = hal::to_ns(*fix->t_utc);
-    } else if (auto mapping = d.engine->clock_mapping(fix->device)) {
-        r.t_utc_ns = hal::to_ns(mapping->to_utc(fix->t_mono));
+    auto modules = d.engine->take_module_fixes();
+    if (modules.empty() && fix) modules.push_back(*fix);
+    for (auto& f : modules) run.module_fixes.push_back(dated(std::move(f), d));
+    if (fix) run.fixes.push_back(dated(std::move(*fix), d));
+    sample_aps(m, d, run, options);
+}
+
+engine::StoredAp stored_ap(const ApTruth& ap, const engine::LocalFrame& frame, double sigma_m) {
+    engine::StoredAp s;
+    unsigned v[6] = {};
+    if (std::sscanf(ap.bssid.c_str(), "%x:%x:%x:%x:%x:%x", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]) == 6) {
+        for (int i = 0; i < 6; ++i) s.bssid[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v[i]);
     }
-    r.geometry = d.geometry;
-    r.fix = std::move(*fix);
-    run.fixes.push_back(std::move(r));
+    const auto g = frame.to_geodetic(ap.enu_m);
+    s.lat_deg = g.lat_deg;
+    s.lon_deg = g.lon_deg;
+    s.h_m = g.h_m;
+    s.cov_enu_m2 = Eigen::Matrix3d::Identity() * sigma_m * sigma_m;
+    s.reference_count = 0;
+    return s;
 }
 
 }  // namespace
 
-ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest& manifest) {
+ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest& manifest,
+                           const ReplayOptions& options) {
     ReplayRun run;
     InProcessPeerBus bus;
     std::vector<Device> devices(manifest.devices.size());
@@ -127,16 +200,26 @@ ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest&
     if (manifest.origin) {
         config.origin = engine::Geodetic{manifest.origin->lat_deg, manifest.origin->lon_deg, manifest.origin->h_m};
     }
+    config.wifi = options.wifi;
+    const auto window_ns = std::llround(options.wifi.position_window_s * 1e9);
     for (std::size_t i = 0; i < devices.size(); ++i) {
-        drivers::replay::ReplayOptions options;
-        options.fast = true;
-        options.device = manifest.devices[i].id;
-        options.max_records_per_wake = 1;
-        devices[i].source = std::make_unique<drivers::replay::ReplaySource>(dir, options, devices[i].buffer);
+        drivers::replay::ReplayOptions source_options;
+        source_options.fast = true;
+        source_options.device = manifest.devices[i].id;
+        source_options.max_records_per_wake = 1;
+        devices[i].source = std::make_unique<drivers::replay::ReplaySource>(dir, source_options, devices[i].buffer);
         devices[i].engine = std::make_unique<engine::Engine>(config);
+        devices[i].window_ns = window_ns;
+        if (config.origin) {
+            const engine::LocalFrame frame(*config.origin);
+            for (const auto& ap : options.known_aps) {
+                devices[i].engine->load_ap(stored_ap(ap, frame, options.known_ap_sigma_m));
+            }
+        }
         devices[i].engine->set_peer_link(&bus.attach(*devices[i].engine));
         devices[i].source->start(hal::MonoTime{});
-        run.devices.push_back(DeviceRun{manifest.devices[i].id, {}, {}, 0, {}, {}});
+        run.devices.push_back(DeviceRun{});
+        run.devices.back().id = manifest.devices[i].id;
     }
     align_devices(devices);
 
@@ -154,7 +237,7 @@ ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest&
         heads.pop();
         const hal::Measurement m = std::move(devices[i].buffer.queue.front());
         devices[i].buffer.queue.pop_front();
-        record(m, devices[i], run.devices[i]);
+        record(m, devices[i], run.devices[i], options);
         bus.deliver();
         push_head(i);
     }

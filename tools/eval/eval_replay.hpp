@@ -6,12 +6,14 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "drivers/replay/recording.hpp"
 #include "engine/engine.hpp"
+#include "tools/eval/eval_aps.hpp"
 
 namespace seampos::eval {
 
@@ -21,11 +23,19 @@ struct FixRecord {
     std::optional<std::int64_t> t_utc_ns;  // fix.t_utc, or t_mono through the device clock
     std::optional<hal::GnssSky> sky;       // the sky of the fix's epoch (GNSS fixes)
     std::optional<hal::GnssSky> geometry;  // newest sky with >= 4 used satellites with az/el
+    // WiFi fixes: the device's beacons in the engine's position window before
+    // the fix (t_mono − position_window_s, t_mono], for the fix's bound.
+    std::vector<HeardBeacon> heard;
 };
 
 struct DeviceRun {
     std::string id;
-    std::vector<FixRecord> fixes;
+    std::vector<FixRecord> fixes;          // published (on_measurement's return)
+    // Every module's fixes (Engine::take_module_fixes after each measurement);
+    // an engine that reports none for a measurement that published a fix
+    // contributes the published one, so by_module never loses a module.
+    std::vector<FixRecord> module_fixes;
+    std::vector<ApSample> ap_samples;      // located APs at each whole UTC second
     engine::EngineCounters counters;
     std::uint64_t measurements = 0;
     std::optional<std::int64_t> first_mono_ns;
@@ -39,8 +49,17 @@ struct ReplayRun {
     std::uint64_t peer_delivered = 0;
 };
 
-ReplayRun replay_recording(const std::filesystem::path& dir,
-                           const drivers::replay::Manifest& manifest);
+struct ReplayOptions {
+    engine::WifiChainConfig wifi;                  // EngineConfig::wifi of every engine
+    std::map<std::string, Eigen::Vector3d> ap_truth;  // upper-case bssid → true ENU (for bounds)
+    // Given to every engine through Engine::load_ap before the replay ("known
+    // APs", thesis §3.5.2), converted to WGS84 with the manifest origin.
+    std::vector<ApTruth> known_aps;
+    double known_ap_sigma_m = 0.1;                 // their stated 1σ per axis
+};
+
+ReplayRun replay_recording(const std::filesystem::path& dir, const drivers::replay::Manifest& manifest,
+                           const ReplayOptions& options = {});
 
 // The device-monotonic time a measurement carries (its receive / assert time).
 std::int64_t measurement_mono_ns(const hal::Measurement& m);

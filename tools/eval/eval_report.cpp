@@ -63,30 +63,47 @@ void groups(std::string& out, const json& e) {
 
 void thesis(std::string& out, const json& rows) {
     if (rows.empty()) return;
-    add(out, "\nthesis table beside ours\n%-44s %-26s %10s %10s  %s\n", "label", "metric", "thesis", "ours", "note");
+    add(out, "\nthesis table beside ours\n%-40s %-22s %9s %9s %9s %7s  %s\n", "label", "metric", "thesis",
+        "ours", "crlb_m", "ratio", "note");
     for (const auto& r : rows) {
-        add(out, "%-44s %-26s %s %s  %s\n", text(r["label"]).c_str(), text(r["metric"]).c_str(),
-            num(r["thesis"], 10, 3).c_str(), num(r["ours"], 10, 3).c_str(), text(r["note"]).c_str());
+        add(out, "%-40s %-22s %s %s %s %s  %s\n", text(r["label"]).c_str(), text(r["metric"]).c_str(),
+            num(r["thesis"], 9, 3).c_str(), num(r["ours"], 9, 3).c_str(), num(r.value("crlb", json()), 9, 3).c_str(),
+            num(r.value("ratio", json()), 7, 3).c_str(), text(r["note"]).c_str());
     }
 }
 
-void aps(std::string& out, const json& list) {
+std::string enu(const json& v) {
+    if (!v.is_array() || v.size() != 3) return "(not located)";
+    char b[64];
+    std::snprintf(b, sizeof b, "%8.2f %8.2f %8.2f", v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    return b;
+}
+
+void ap_overall_row(std::string& out, const std::string& name, const json& o) {
+    add(out, "%-10s %7s %7s %7s %7s %7s %7s %8s %3s/%-3s\n", name.c_str(), num(o["ap_error_mean_m"], 7, 3).c_str(),
+        num(o["ap_error_std_m"], 7, 3).c_str(), num(o["ap_error_rmse_m"], 7, 3).c_str(),
+        num(o["ap_error_max_m"], 7, 3).c_str(), num(o["ap_crlb_m"], 7, 3).c_str(),
+        num(o["ap_crlb_ratio"], 7, 3).c_str(), std::to_string(o.value("samples", 0)).c_str(),
+        std::to_string(o.value("located", 0)).c_str(), std::to_string(o.value("aps", 0)).c_str());
+}
+
+void aps(std::string& out, const json& e) {
+    const auto list = e.value("aps", json::array());
     if (list.empty()) return;
-    add(out, "\naccess points\n%-18s %26s %26s %8s\n", "bssid", "true e/n/u m", "estimate e/n/u m", "error_m");
+    add(out, "\naccess points (main run)\n%-18s %26s %26s %7s %7s %7s %7s %7s %7s %6s\n", "bssid", "true e/n/u m",
+        "latest estimate e/n/u m", "final_m", "mean_m", "std_m", "rmse_m", "crlb_m", "ratio", "ttl_s");
     for (const auto& ap : list) {
-        const auto& t = ap["true_enu_m"];
-        char truth[64];
-        std::snprintf(truth, sizeof truth, "%8.2f %8.2f %8.2f", t[0].get<double>(), t[1].get<double>(),
-                      t[2].get<double>());
-        std::string est = "(not estimated)";
-        if (ap["est_enu_m"].is_array()) {
-            const auto& s = ap["est_enu_m"];
-            char b[64];
-            std::snprintf(b, sizeof b, "%8.2f %8.2f %8.2f", s[0].get<double>(), s[1].get<double>(), s[2].get<double>());
-            est = b;
-        }
-        add(out, "%-18s %26s %26s %s\n", text(ap["bssid"]).c_str(), truth, est.c_str(), num(ap["error_m"], 8, 3).c_str());
+        add(out, "%-18s %26s %26s %s %s %s %s %s %s %s\n", text(ap["bssid"]).c_str(), enu(ap["true_enu_m"]).c_str(),
+            enu(ap["est_enu_m"]).c_str(), num(ap["error_m"], 7, 3).c_str(), num(ap.value("mean_m", json()), 7, 3).c_str(),
+            num(ap.value("std_m", json()), 7, 3).c_str(), num(ap.value("rmse_m", json()), 7, 3).c_str(),
+            num(ap.value("crlb_rms_m", json()), 7, 3).c_str(), num(ap.value("crlb_ratio", json()), 7, 3).c_str(),
+            num(ap.value("first_location_s", json()), 6, 1).c_str());
     }
+    add(out, "\nAP error over (device, AP, second) samples\n%-10s %7s %7s %7s %7s %7s %7s %8s %s\n", "run", "mean_m",
+        "std_m", "rmse_m", "max_m", "crlb_m", "ratio", "samples", "located");
+    if (e.contains("ap_overall")) ap_overall_row(out, "main", e["ap_overall"]);
+    const json tests = e.value("wifi_tests", json::object());
+    for (const auto& [n, t] : tests.items()) ap_overall_row(out, "test " + n, t["ap_overall"]);
 }
 
 }  // namespace
@@ -108,7 +125,7 @@ std::string format_report(const json& e) {
     }
     groups(out, e);
     thesis(out, e.value("thesis", json::array()));
-    aps(out, e.value("aps", json::array()));
+    aps(out, e);
     return out;
 }
 

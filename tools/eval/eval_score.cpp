@@ -49,11 +49,11 @@ std::optional<double> fix_hdop(const FixRecord& r) {
 
 std::vector<ScoredFix> score_fixes(const ReplayRun& run, const std::map<std::string, DeviceTruth>& truth,
                                    const NoiseModel& noise, const std::vector<std::string>& modules,
-                                   ScoreCounts& counts) {
+                                   ScoreCounts& counts, FixSet set) {
     std::vector<ScoredFix> out;
     for (const auto& dev : run.devices) {
         const auto t = truth.find(dev.id);
-        for (const auto& r : dev.fixes) {
+        for (const auto& r : set == FixSet::Published ? dev.fixes : dev.module_fixes) {
             const std::string source = engine::to_string(r.fix.source);
             if (!modules.empty() && std::find(modules.begin(), modules.end(), source) == modules.end()) {
                 ++counts.filtered;
@@ -79,6 +79,9 @@ std::vector<ScoredFix> score_fixes(const ReplayRun& run, const std::map<std::str
                 const auto uere = noise.gnss_uere_m(s.zone, *p);
                 const auto hdop = fix_hdop(r);
                 if (uere && hdop) s.crlb_m = *uere * *hdop;
+            } else if (r.fix.source == engine::FixSource::Wifi && noise.scenario) {
+                const Eigen::Vector3d at(p->x(), p->y(), t->second.up_at(s.t_ns));
+                s.crlb_m = wifi_fix_bound(r.heard, noise.ap_truth, at, *noise.scenario, noise.wifi_device_bias);
             }
             out.push_back(std::move(s));
             ++counts.scored;

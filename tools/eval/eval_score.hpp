@@ -13,6 +13,7 @@
 #include "tools/eval/eval_metrics.hpp"
 #include "tools/eval/eval_replay.hpp"
 #include "tools/eval/eval_truth.hpp"
+#include "tools/sim/scenario.hpp"
 #include "tools/sim/world.hpp"
 
 namespace seampos::eval {
@@ -25,6 +26,10 @@ struct NoiseModel {
     sim::ErrorModel error_model = sim::ErrorModel::Thesis;
     // 1σ UERE at a true position and zone; empty where the receiver has no fix.
     std::optional<double> gnss_uere_m(const std::string& zone, const Eigen::Vector2d& truth_m) const;
+    // WiFi fixes (docs/eval.md): the scenario's timing σ and the true APs.
+    std::shared_ptr<const sim::Scenario> scenario;
+    std::map<std::string, Eigen::Vector3d> ap_truth;  // upper-case bssid → ENU
+    bool wifi_device_bias = false;                    // the engine estimates a device clock bias
 };
 
 // HDOP of the sky a GNSS fix used: its epoch's geometry (GSV azimuth/elevation of
@@ -39,9 +44,15 @@ struct ScoreCounts {
     std::uint64_t filtered = 0;        // source not among the modules asked for
 };
 
+enum class FixSet : std::uint8_t {
+    Published,  // DeviceRun::fixes: what the engine published (overall, zones, devices)
+    Modules,    // DeviceRun::module_fixes: every module's own fixes (by_module)
+};
+
 // modules: the sources to keep (engine names: gnss, wifi, sils, sils+ap, unils); empty = all.
+// Bounds: GNSS σ_UERE·HDOP; WiFi wifi_fix_bound (eval_aps.hpp) of the beacons it heard.
 std::vector<ScoredFix> score_fixes(const ReplayRun& run, const std::map<std::string, DeviceTruth>& truth,
                                    const NoiseModel& noise, const std::vector<std::string>& modules,
-                                   ScoreCounts& counts);
+                                   ScoreCounts& counts, FixSet set = FixSet::Published);
 
 }  // namespace seampos::eval

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <sstream>
+#include <tuple>
+
+#include "tools/eval/eval_aps.hpp"
 
 namespace seampos::eval {
 
@@ -15,29 +18,46 @@ std::vector<std::string> split_dots(const std::string& s) {
     return out;
 }
 
-std::pair<nlohmann::json, std::string> ap_metric(const nlohmann::json& aps, const std::string& metric) {
-    std::vector<double> e;
-    for (const auto& ap : aps) {
-        if (ap.contains("error_m") && ap["error_m"].is_number()) e.push_back(ap["error_m"].get<double>());
+// An AP figure from an "ap_overall" object (eval_aps.hpp); `where` names the run.
+std::pair<nlohmann::json, std::string> ap_metric(const nlohmann::json& overall, const std::string& metric,
+                                                 const std::string& where) {
+    if (!overall.is_object() || !overall.contains(metric)) return {nullptr, "unknown AP metric"};
+    const auto& v = overall[metric];
+    if (v.is_null()) return {nullptr, where + ": no AP located (no samples)"};
+    return {v, where + ", over " + std::to_string(overall.value("samples", 0)) + " (device, AP, second) samples"};
+}
+
+// The evaluation a row reads: the Table 4-1 test run its label names, else the main run.
+const nlohmann::json* ap_run_of(const nlohmann::json& evaluation, const std::string& label, std::string& where) {
+    if (auto n = thesis_test_of(label)) {
+        const std::string key = std::to_string(*n);
+        if (evaluation.contains("wifi_tests")) {
+            const auto& tests = evaluation.at("wifi_tests");
+            if (tests.is_object() && tests.contains(key)) {
+                where = "test " + key + " run";
+                return &tests.at(key);
+            }
+        }
     }
-    if (e.empty()) return {nullptr, "no AP position estimates (the waploc AP map is not built yet)"};
-    double sum = 0.0, max = 0.0;
-    for (double x : e) { sum += x; max = std::max(max, x); }
-    const double mean = sum / static_cast<double>(e.size());
-    double dev2 = 0.0;
-    for (double x : e) dev2 += (x - mean) * (x - mean);
-    const double stdev = e.size() > 1 ? std::sqrt(dev2 / static_cast<double>(e.size() - 1)) : 0.0;
-    if (metric == "ap_error_mean_m") return {mean, "mean over APs"};
-    if (metric == "ap_error_std_m") return {stdev, "sample std over APs"};
-    if (metric == "ap_error_max_m") return {max, "worst AP"};
-    return {nullptr, "unknown AP metric"};
+    where = "main run";
+    return &evaluation;
 }
 
 }  // namespace
 
+const nlohmann::json* group_of(const nlohmann::json& evaluation, const std::string& metric) {
+    const auto parts = split_dots(metric);
+    if (parts.size() == 1) return evaluation.contains("overall") ? &evaluation["overall"] : nullptr;
+    if (parts.size() != 3 || !evaluation.contains(parts[0]) || !evaluation[parts[0]].is_object()) return nullptr;
+    const auto& g = evaluation[parts[0]];
+    return g.contains(parts[1]) && g[parts[1]].is_object() ? &g[parts[1]] : nullptr;
+}
+
 std::pair<nlohmann::json, std::string> resolve_metric(const nlohmann::json& evaluation,
                                                       const std::string& metric) {
-    if (metric.rfind("ap_", 0) == 0) return ap_metric(evaluation.value("aps", nlohmann::json::array()), metric);
+    if (metric.rfind("ap_", 0) == 0) {
+        return ap_metric(evaluation.value("ap_overall", nlohmann::json::object()), metric, "main run");
+    }
     const auto parts = split_dots(metric);
     const nlohmann::json* group = nullptr;
     std::string key;
@@ -63,9 +83,24 @@ std::pair<nlohmann::json, std::string> resolve_metric(const nlohmann::json& eval
 nlohmann::json thesis_rows(const std::vector<sim::ThesisRow>& rows, const nlohmann::json& evaluation) {
     auto out = nlohmann::json::array();
     for (const auto& r : rows) {
-        auto [ours, note] = resolve_metric(evaluation, r.metric);
-        out.push_back({{"label", r.label}, {"metric", r.metric}, {"thesis", r.value},
-                       {"ours", ours}, {"note", note}});
+        nlohmann::json ours, crlb, ratio;
+        std::string note;
+        if (r.metric.rfind("ap_", 0) == 0) {
+            std::string where;
+            const auto* run = ap_run_of(evaluation, r.label, where);
+            const auto& overall = run->value("ap_overall", nlohmann::json::object());
+            std::tie(ours, note) = ap_metric(overall, r.metric, where);
+            crlb = overall.value("ap_crlb_m", nlohmann::json(nullptr));
+            ratio = overall.value("ap_crlb_ratio", nlohmann::json(nullptr));
+        } else {
+            std::tie(ours, note) = resolve_metric(evaluation, r.metric);
+            if (const auto* g = group_of(evaluation, r.metric)) {
+                crlb = g->value("crlb_rmse_m", nlohmann::json(nullptr));
+                ratio = g->value("crlb_ratio", nlohmann::json(nullptr));
+            }
+        }
+        out.push_back({{"label", r.label}, {"metric", r.metric}, {"thesis", r.value}, {"ours", ours},
+                       {"crlb", crlb}, {"ratio", ratio}, {"note", note}});
     }
     return out;
 }

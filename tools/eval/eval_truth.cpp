@@ -40,6 +40,8 @@ std::optional<Eigen::Vector2d> DeviceTruth::at(std::int64_t t_ns) const {
     return pa + w * (Eigen::Vector2d(b.east_m, b.north_m) - pa);
 }
 
+double DeviceTruth::up_at(std::int64_t t_ns) const { return rows_[index_at_or_before(t_ns)].row.up_m; }
+
 const std::string& DeviceTruth::zone_at(std::int64_t t_ns) const {
     return rows_[index_at_or_before(t_ns)].zone;
 }

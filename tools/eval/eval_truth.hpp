@@ -29,6 +29,8 @@ public:
     explicit DeviceTruth(std::vector<TruthSample> rows);  // any order
     // East/north at t (linear between the rows around it); empty outside the track.
     std::optional<Eigen::Vector2d> at(std::int64_t t_ns) const;
+    // Up of the last row at or before t (the first row's before the track).
+    double up_at(std::int64_t t_ns) const;
     // The zone of the last row at or before t (the first row's before the track).
     const std::string& zone_at(std::int64_t t_ns) const;
     std::int64_t first_ns() const;

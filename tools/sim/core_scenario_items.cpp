@@ -67,6 +67,7 @@ void read_ap(TomlReader& r, Scenario& s, std::size_t i) {
     r.integer("channel", ap.channel, 1, 196);
     r.number("tx_power_dbm", ap.tx_power_dbm, -30.0, 40.0);
     r.integer("beacon_interval_tu", ap.beacon_interval_tu, 1, 65535);
+    r.boolean("ftm_responder", ap.ftm_responder);
     r.finish();
     s.aps.push_back(std::move(ap));
 }

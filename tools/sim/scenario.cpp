@@ -190,7 +190,9 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& where,
 Scenario load_scenario(const std::filesystem::path& file) {
     // The file stem names it unless the file says otherwise (a recording's scenario.toml copy does).
     const std::string where = file.string();
-    Scenario s = parse_scenario(read_text(file), where, file.parent_path());
+    // A bare file name ("short.toml") lives in the current folder: its bases too.
+    const fs::path dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
+    Scenario s = parse_scenario(read_text(file), where, dir);
     s.file = file;
     return s;
 }

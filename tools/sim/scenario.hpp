@@ -73,6 +73,7 @@ struct ApSpec {
     int channel = 6;
     double tx_power_dbm = 20.0;
     int beacon_interval_tu = 100;  // 1 TU = 1024 us
+    bool ftm_responder = true;     // answers FTM requests when [wifi] ftm is on (docs/sim-wifi.md)
 };
 
 // COST-231 multi-wall model (thesis eq 5.1): L = L_FS + L_c + sum k_wi L_wi.

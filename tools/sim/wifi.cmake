@@ -4,5 +4,6 @@ target_sources(seampos_sim PRIVATE
     wifi_sim.cpp
     wifi_spec_parse.cpp
     wifi_frame.cpp
+    wifi_ftm.cpp
     ap_clock.cpp)
 target_link_libraries(seampos_sim PRIVATE PkgConfig::ZLIB_PC)

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tools/sim/core_random.hpp"
+#include "tools/sim/wifi_ftm.hpp"
 #include "tools/sim/scenario.hpp"
 #include "drivers/pcap_writer.hpp"
 
@@ -187,7 +188,9 @@ std::vector<StreamWritten> WifiSimulator::write_device(std::size_t device, const
     for (const BeaconRx& r : rx) pcap.write(r.pcap_ns, encode_frame(r.radiotap, beacon_fields(r.ap, r.beacon)));
     const std::uint64_t records = pcap.records();
     const std::uint64_t bytes = pcap.close();
-    return {StreamWritten{"wifi.pcap", records, bytes}};
+    std::vector<StreamWritten> out{StreamWritten{"wifi.pcap", records, bytes}};
+    for (auto& w : FtmSimulator(world_, aps_).write_device(device, device_dir)) out.push_back(std::move(w));
+    return out;
 }
 
 StreamWritten WifiSimulator::write_aps_csv(const std::filesystem::path& file) const {

@@ -36,6 +36,14 @@ struct WifiSpec {
     double host_latency_us = 45.0;         // pcap time after the end of the frame: |N(0, this)|
     bool channel_access = true;            // DIFS + random backoff before each beacon (802.11b DCF)
     std::map<int, double> channel_freq_mhz;  // overrides of the standard channel -> MHz plan
+    // 802.11mc FTM ranging (owned by wifi_ftm; docs/sim-wifi.md "FTM").
+    bool ftm = false;                      // each device ranges every AP it hears (ftm.pcap)
+    double ftm_interval_s = 1.0;           // one session per device per interval
+    double ftm_bias_min_m = 1.8;           // per (device, AP) constant bias: uniform in [min, max]
+    double ftm_bias_max_m = 2.4;           //   (ftm-dataset: +1.8 .. +2.4 m mean error)
+    double ftm_sigma_m = 0.2;              // white noise of one reported range (dataset LOS SD)
+    double ftm_nlos_thin_m = 0.4;          // mean NLOS excess per thin wall crossed (exponential)
+    double ftm_nlos_thick_m = 0.8;         // mean NLOS excess per thick wall crossed
 };
 
 }  // namespace seampos::sim

@@ -41,6 +41,18 @@ void parse_channel_plan(TomlReader& r, std::map<int, double>& plan) {
     }
 }
 
+// FTM keys (docs/sim-wifi.md "FTM"); all optional, checked for range here.
+void parse_ftm_spec(TomlReader& r, WifiSpec& spec) {
+    r.boolean("ftm", spec.ftm);
+    r.number("ftm_interval_s", spec.ftm_interval_s, 0.01, 3600.0);
+    r.number("ftm_bias_min_m", spec.ftm_bias_min_m, -100.0, 100.0);
+    r.number("ftm_bias_max_m", spec.ftm_bias_max_m, -100.0, 100.0);
+    if (spec.ftm_bias_max_m < spec.ftm_bias_min_m) r.fail("ftm_bias_max_m", "must not be below ftm_bias_min_m");
+    r.number("ftm_sigma_m", spec.ftm_sigma_m, 0.0, 100.0);
+    r.number("ftm_nlos_thin_m", spec.ftm_nlos_thin_m, 0.0, 100.0);
+    r.number("ftm_nlos_thick_m", spec.ftm_nlos_thick_m, 0.0, 100.0);
+}
+
 }  // namespace
 
 WifiSpec parse_wifi_spec(const toml::table* table, const std::string& where) {
@@ -62,6 +74,7 @@ WifiSpec parse_wifi_spec(const toml::table* table, const std::string& where) {
     r.number("host_latency_us", spec.host_latency_us, 0.0, 1e6);
     r.boolean("channel_access", spec.channel_access);
     parse_channel_plan(r, spec.channel_freq_mhz);
+    parse_ftm_spec(r, spec);
     r.finish();
     return spec;
 }

@@ -1,0 +1,302 @@
+// WifiChain, second half: GNSS fixes as reference positions, peers'
+// observations, the per-AP locators, stored APs, and device positioning.
+#include <algorithm>
+#include <cmath>
+
+#include "engine/wifi_chain.hpp"
+
+namespace seampos::engine {
+
+namespace {
+
+constexpr double kNsPerSecond = 1e9;
+// A walking receiver's radial speed: what an AP clock rate measured with the
+// range unknown also holds (docs/sync.md), as a 1σ on the drift prior.
+constexpr double kWalkingRadialSpeedMps = 2.0;
+constexpr double kPeerSolveSpacingS = 1.0;  // peers' data alone solves at most this often
+
+double seconds_between(std::int64_t a_ns, std::int64_t b_ns) {
+    return static_cast<double>(b_ns - a_ns) / kNsPerSecond;
+}
+
+double horizontal_sigma_m(const Eigen::Matrix3d& cov) {
+    return std::sqrt(std::max(cov(0, 0) + cov(1, 1), 0.0));
+}
+
+void add_device(std::vector<std::string>& devices, const std::string& id) {
+    const auto it = std::lower_bound(devices.begin(), devices.end(), id);
+    if (it == devices.end() || *it != id) devices.insert(it, id);
+}
+
+}  // namespace
+
+// The receiver's position at the beacon, interpolated between the fixes
+// around it; the nearer fix is its reference, the rest is a known offset.
+ApObservation WifiChain::observation(const std::string& device, const WaitingBeacon& w,
+                                     const TimedFix& before, const TimedFix& after) const {
+    const std::int64_t t = hal::to_ns(w.timing.t_rx_utc);
+    const double span = seconds_between(before.t_utc_ns, after.t_utc_ns);
+    const double alpha = span > 0.0 ? std::clamp(seconds_between(before.t_utc_ns, t) / span, 0.0, 1.0) : 1.0;
+    const Eigen::Vector3d at = before.enu_m + alpha * (after.enu_m - before.enu_m);
+    const TimedFix& ref = alpha < 0.5 ? before : after;
+    ApObservation obs;
+    obs.device = device;
+    obs.t_rx_utc = w.timing.t_rx_utc;
+    obs.t_rx_sigma_ns = w.timing.t_rx_sigma_ns;
+    obs.t_tx_ap_ns = w.timing.t_tx_ap_ns;
+    obs.tx_sigma_ns = w.timing.tx_sigma_ns.value_or(config_.sync.tx_sigma_ns);
+    obs.rx_enu_m = ref.enu_m;
+    obs.rx_cov_enu_m2 = ref.cov_enu_m2;
+    obs.reference_utc_ns = ref.t_utc_ns;
+    obs.rx_offset_m = at - ref.enu_m;
+    return obs;
+}
+
+bool WifiChain::tracking(const hal::MacAddress& bssid) const {
+    const auto it = trackers_.find(bssid);
+    return it != trackers_.end() && !it->second.lost();
+}
+
+// The locator keeps collecting (so a lost track can be re-solved at once);
+// while a track holds, the tracker alone updates the record.
+void WifiChain::locate(const hal::MacAddress& bssid, const ApObservation& obs) {
+    auto& locator = locators_.try_emplace(bssid, config_.locator).first->second;
+    if (locator.add_deferred(obs)) pending_solve_[bssid] = hal::to_ns(obs.t_rx_utc);
+    ApRecord& rec = records_[bssid];
+    rec.bssid = bssid;
+    ++rec.observations;
+    add_device(rec.devices, obs.device);
+    if (!tracking(bssid)) return;
+    ApTracker& tracker = trackers_.at(bssid);
+    const TrackOutcome outcome = tracker.update(obs);
+    if (outcome == TrackOutcome::Updated) ++counters_.tracker_updates;
+    if (outcome == TrackOutcome::Gated) ++counters_.tracker_gated;
+    if (outcome == TrackOutcome::Lost) {
+        ++counters_.tracks_lost;
+        trackers_.erase(bssid);
+        return;
+    }
+    rec.location = tracker.solution();
+    touch(rec);
+}
+
+void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, std::int64_t t_ns) {
+    if (!config_.track_after_lock || tracking(bssid) || !s.valid || !s.converged) return;
+    const double sigma = std::sqrt(std::max(s.cov_enu_m2(0, 0) + s.cov_enu_m2(1, 1), 0.0));
+    const std::size_t min_refs = std::min(config_.lock_min_references, config_.locator.max_references);
+    if (sigma > config_.lock_max_sigma_m || s.hdop > config_.lock_max_hdop ||
+        s.pseudorange_count < config_.lock_min_pseudoranges || s.reference_count < min_refs ||
+        s.cross_spread_m < config_.lock_min_cross_spread_m) {
+        return;
+    }
+    trackers_.erase(bssid);
+    trackers_.emplace(bssid, ApTracker(s, t_ns, config_.tracker));
+    ++counters_.locks;
+}
+
+// The AP clock's rate from engine/sync as a prior on waploc's drift b1 = c·rate;
+// with the range unknown the rate also holds the walker's radial speed.
+void WifiChain::apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locator) const {
+    const auto it = syncs_.find(bssid);
+    if (it == syncs_.end()) return;
+    const auto state = it->second.state();
+    if (!state || state->updates_since_start < 2) return;
+    const double b1 = state->rate_ppb * 1e-9 * kSpeedOfLightMps;
+    double sigma = state->rate_sigma_ppb() * 1e-9 * kSpeedOfLightMps;
+    if (state->includes_propagation) sigma = std::hypot(sigma, kWalkingRadialSpeedMps);
+    locator.set_drift_prior(b1, sigma);
+}
+
+void WifiChain::solve_changed() {
+    for (auto it = pending_solve_.begin(); it != pending_solve_.end();) {
+        if (tracking(it->first)) {
+            it = pending_solve_.erase(it);
+            continue;
+        }
+        ApLocator& locator = locators_.at(it->first);
+        apply_drift_prior(it->first, locator);
+        const ApSolution before = locator.solution();
+        const ApSolution& after = locator.solve_pending();
+        ApRecord& rec = records_[it->first];
+        // Singular reference geometry (HDOP +inf), or a σ of kilometres, is not
+        // a location yet: the record keeps its clock and its previous location.
+        if (after.valid && std::isfinite(after.hdop) &&
+            horizontal_sigma_m(after.cov_enu_m2) <= config_.max_located_sigma_m) {
+            rec.location = after;
+            rec.loaded = rec.loaded && after.pseudorange_count == 0;
+            touch(rec);
+            maybe_lock(it->first, after, it->second);
+        } else if (before.valid != after.valid) {
+            touch(rec);
+        }
+        it = pending_solve_.erase(it);
+    }
+}
+
+std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const LocalFrame& frame) {
+    std::vector<PeerApObservation> shared;
+    if (!config_.enabled || !fix.t_utc) return shared;
+    apply_loads(frame);
+    DeviceState& dev = devices_[fix.device];
+    const TimedFix now{hal::to_ns(*fix.t_utc), fix.enu_m, fix.cov_enu_m2};
+    dev.last_en_m = fix.enu_m.head<2>();
+    dev.last_up_m = fix.enu_m.z();
+    if (!dev.fixes.empty() && now.t_utc_ns <= dev.fixes.back().t_utc_ns) return shared;  // stale epoch
+    const bool good = horizontal_sigma_m(now.cov_enu_m2) <= config_.max_reference_sigma_m;
+    std::deque<WaitingBeacon> later;
+    for (const auto& w : dev.waiting) {
+        const std::int64_t t = hal::to_ns(w.timing.t_rx_utc);
+        if (t >= now.t_utc_ns) {
+            later.push_back(w);  // heard after this epoch: belongs to the next interval
+            continue;
+        }
+        const TimedFix* before = dev.fixes.empty() ? nullptr : &dev.fixes.back();
+        const bool paired = before != nullptr && good && t >= before->t_utc_ns &&
+                            seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s &&
+                            horizontal_sigma_m(before->cov_enu_m2) <= config_.max_reference_sigma_m;
+        if (!paired) {
+            ++counters_.unpaired;
+            continue;
+        }
+        const ApObservation obs = observation(fix.device, w, *before, now);
+        locate(w.bssid, obs);
+        ++counters_.observations;
+        if (config_.share_observations) {
+            const Geodetic g = frame.to_geodetic(obs.rx_enu_m);
+            shared.push_back({w.bssid, obs.t_rx_utc, obs.t_rx_sigma_ns, obs.t_tx_ap_ns, obs.tx_sigma_ns,
+                              g.lat_deg, g.lon_deg, g.h_m, obs.rx_cov_enu_m2, *obs.reference_utc_ns,
+                              obs.rx_offset_m});
+        }
+    }
+    dev.waiting = std::move(later);
+    dev.fixes.push_back(now);
+    while (dev.fixes.size() > 2) dev.fixes.pop_front();
+    solve_changed();
+    return shared;
+}
+
+void WifiChain::on_peer_observation(const std::string& sender, const PeerApObservation& p,
+                                    const LocalFrame& frame) {
+    if (!config_.enabled) return;
+    if (!std::isfinite(p.lat_deg) || !std::isfinite(p.lon_deg) || !p.cov_enu_m2.allFinite() ||
+        !p.offset_enu_m.allFinite() || horizontal_sigma_m(p.cov_enu_m2) > config_.max_reference_sigma_m) {
+        return;
+    }
+    ApObservation obs;
+    obs.device = sender;
+    obs.t_rx_utc = p.t_rx_utc;
+    obs.t_rx_sigma_ns = p.t_rx_sigma_ns;
+    obs.t_tx_ap_ns = p.t_tx_ap_ns;
+    obs.tx_sigma_ns = p.tx_sigma_ns;
+    obs.rx_enu_m = frame.to_enu({p.lat_deg, p.lon_deg, p.h_m});
+    obs.rx_cov_enu_m2 = p.cov_enu_m2;
+    obs.reference_utc_ns = p.reference_utc_ns;
+    obs.rx_offset_m = p.offset_enu_m;
+    locate(p.bssid, obs);
+    ++counters_.peer_observations;
+    // With fixes of our own, our next fix solves; without, peers' data solves
+    // at most once a second of their time.
+    const std::int64_t t = hal::to_ns(p.t_rx_utc);
+    const bool own_fixes = std::any_of(devices_.begin(), devices_.end(), [&](const auto& d) {
+        return !d.second.fixes.empty() &&
+               std::abs(seconds_between(d.second.fixes.back().t_utc_ns, t)) <= config_.max_fix_gap_s;
+    });
+    if (!own_fixes && seconds_between(last_peer_solve_ns_, t) >= kPeerSolveSpacingS) {
+        last_peer_solve_ns_ = t;
+        solve_changed();
+    }
+}
+
+void WifiChain::on_range(const hal::WifiRange& range, const std::optional<ClockMapping>&) {
+    ++counters_.ranges;
+    ApRecord& rec = records_[range.bssid];
+    rec.bssid = range.bssid;
+}
+
+void WifiChain::load_ap(const StoredAp& stored) { pending_loads_.push_back(stored); }
+
+void WifiChain::apply_loads(const LocalFrame& frame) {
+    for (const StoredAp& s : pending_loads_) {
+        if (!s.cov_enu_m2.allFinite() || !std::isfinite(s.lat_deg) || !std::isfinite(s.lon_deg)) continue;
+        ApPositionPrior prior{frame.to_enu({s.lat_deg, s.lon_deg, s.h_m}), s.cov_enu_m2, false};
+        auto& locator = locators_.try_emplace(s.bssid, config_.locator).first->second;
+        locator.set_position_prior(prior);
+        ApRecord& rec = records_[s.bssid];
+        rec.bssid = s.bssid;
+        if (rec.ssid.empty()) rec.ssid = s.ssid;
+        if (!rec.location.valid) {
+            rec.location = locator.solution();
+            rec.location.hdop = s.hdop;
+            rec.location.reference_count = s.reference_count;
+            rec.loaded = true;
+        }
+        touch(rec);
+    }
+    pending_loads_.clear();
+}
+
+// One WiFi position per position_interval_s from the latest synced range of
+// every usable AP. The device clock bias is a state when the receive times
+// went through the device's own clock and that clock is uncertain.
+std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceState& dev, const LocalFrame& frame,
+                                           hal::MonoTime t_mono, std::int64_t t_utc_ns) {
+    if (dev.last_position_utc_ns &&
+        seconds_between(*dev.last_position_utc_ns, t_utc_ns) < config_.position_interval_s) {
+        return std::nullopt;
+    }
+    std::vector<ApRangeInput> ranges;
+    bool common = false;
+    for (const auto& r : dev.recent) {
+        if (seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) continue;
+        ranges.push_back(r.range);
+        common = common || r.common_clock;
+    }
+    WifiPositionConfig pc = config_.position;
+    pc.estimate_device_bias = pc.estimate_device_bias || common;
+    const std::size_t need = config_.min_position_aps + (pc.estimate_device_bias ? 1 : 0);
+    if (ranges.size() < need) return std::nullopt;
+    ++counters_.position_attempts;
+    dev.last_position_utc_ns = t_utc_ns;
+    pc.device_up_m = dev.last_up_m;
+    const WifiPositionSolution s = locate_device(ranges, pc, dev.last_en_m);
+    if (!s.valid || !s.enu_m.allFinite()) return std::nullopt;
+    ++counters_.positions;
+    Fix fix;
+    fix.device = device;
+    fix.t_mono = t_mono;
+    fix.t_utc = hal::utc_from_ns(t_utc_ns);
+    fix.mode = hal::FixMode::Fix2D;
+    fix.source = FixSource::Wifi;
+    const Geodetic g = frame.to_geodetic(s.enu_m);
+    fix.lat_deg = g.lat_deg;
+    fix.lon_deg = g.lon_deg;
+    fix.enu_m = s.enu_m;
+    fix.cov_enu_m2 = s.cov_enu_m2;
+    dev.last_en_m = s.enu_m.head<2>();
+    return fix;
+}
+
+std::vector<ApRecord> WifiChain::changed_since(std::uint64_t revision) const {
+    std::vector<ApRecord> out;
+    for (const auto& [bssid, r] : records_) {
+        if (r.revision > revision) out.push_back(r);
+    }
+    return out;
+}
+
+const ApLocator* WifiChain::locator(const hal::MacAddress& bssid) const {
+    const auto it = locators_.find(bssid);
+    return it == locators_.end() ? nullptr : &it->second;
+}
+
+const ApTracker* WifiChain::tracker(const hal::MacAddress& bssid) const {
+    const auto it = trackers_.find(bssid);
+    return it == trackers_.end() ? nullptr : &it->second;
+}
+
+const ApClockSync* WifiChain::sync(const hal::MacAddress& bssid) const {
+    const auto it = syncs_.find(bssid);
+    return it == syncs_.end() ? nullptr : &it->second;
+}
+
+}  // namespace seampos::engine

@@ -1,0 +1,224 @@
+// engine/ap_tracker and engine/wifi_chain: the tracker's Jacobian, the chain
+// from beacons to located APs and WiFi fixes on a synthetic walk, receive-time
+// clock selection, stored APs, the peer path and the Table 4-1 presets.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/ap_tracker.hpp"
+#include "engine/wifi_chain.hpp"
+
+namespace {
+
+using namespace seampos;
+using engine::WifiChain;
+
+constexpr std::int64_t kUtc0Ns = 1'428'912'000'000'000'000;  // 2015-04-13
+constexpr std::int64_t kMono0Ns = 5'000'000'000;              // device boot + 5 s
+constexpr double kC = engine::kSpeedOfLightMps;
+
+TEST(ApTrackerModel, JacobianMatchesNumerical) {
+    const Eigen::Vector4d x(12.0, -7.0, 350.0, -900.0);
+    const Eigen::Vector3d rx(-30.0, 25.0, 1.5);
+    const double up = 3.0;
+    const Eigen::RowVector4d j = engine::ap_tracker_model::jacobian(x, up, rx);
+    for (int k = 0; k < 4; ++k) {
+        Eigen::Vector4d d = Eigen::Vector4d::Zero();
+        d(k) = 1e-5;
+        const double num = (engine::ap_tracker_model::pseudorange(x + d, up, rx) -
+                            engine::ap_tracker_model::pseudorange(x - d, up, rx)) / 2e-5;
+        EXPECT_NEAR(j(k), num, 1e-7) << k;  // b1 enters through the transition, not here
+    }
+    const Eigen::Matrix4d f = engine::ap_tracker_model::transition(2.0);
+    EXPECT_DOUBLE_EQ(f(2, 3), 2.0);
+    const Eigen::Matrix4d q = engine::ap_tracker_model::process_noise(2.0, engine::kApClockNoise);
+    EXPECT_GT(q(2, 2), 0.0);
+    EXPECT_EQ(q(0, 0), 0.0);  // the AP does not move
+}
+
+// Four APs on a 40 m square, linear clocks of 3-12 ppm; a device walks an
+// 80 m square around them with 1 Hz fixes (0.5 m noise) and hears every
+// beacon (100 ms) with a GNSS-disciplined radiotap timestamp (3 ns).
+struct Walk {
+    std::vector<Eigen::Vector3d> aps{{-20, -20, 3}, {20, -20, 3}, {20, 20, 3}, {-20, 20, 3}};
+    std::vector<double> ppm{3, 6, 9, 12};
+    std::mt19937_64 rng{7};
+    std::normal_distribution<double> n01{0.0, 1.0};
+    engine::ClockMapping mapping;
+    engine::LocalFrame frame{engine::Geodetic{52.0, -1.0, 100.0}};
+
+    Walk() {
+        mapping.quality = engine::TimeQuality::Pps;
+        mapping.t_ref = hal::mono_from_ns(kMono0Ns);
+        mapping.offset_ns = kUtc0Ns - kMono0Ns;
+        mapping.sigma_ns = 20.0;
+    }
+    static Eigen::Vector3d position(double t_s) {
+        const double s = std::fmod(t_s, 320.0);  // 1 m/s round the 80 m square
+        const int side = static_cast<int>(s / 80.0);
+        const double f = s - side * 80.0;
+        const Eigen::Vector3d corners[4] = {{-40, -40, 1.5}, {40, -40, 1.5}, {40, 40, 1.5}, {-40, 40, 1.5}};
+        return corners[side] + (corners[(side + 1) % 4] - corners[side]) * (f / 80.0);
+    }
+    hal::WifiBeacon beacon(std::size_t ap, double t_s, bool with_timestamp = true) {
+        hal::WifiBeacon b;
+        b.device = "sp1";
+        b.bssid = {0x02, 0x5e, 0xa0, 0x01, 0x00, static_cast<std::uint8_t>(ap + 1)};
+        b.ssid = "wap" + std::to_string(ap + 1);
+        const std::int64_t t_tx_utc = kUtc0Ns + std::llround(t_s * 1e9);
+        const double range = (position(t_s) - aps[ap]).norm();
+        const std::int64_t t_rx_utc = t_tx_utc + std::llround(range / kC * 1e9 + 3.0 * n01(rng));
+        b.tx_time_ap_ns = t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
+        b.tsf_us = static_cast<std::uint64_t>(*b.tx_time_ap_ns / 1000);
+        b.t_rx = hal::mono_from_ns(t_rx_utc - mapping.offset_ns + 60'000);  // kernel: 60 us later
+        if (with_timestamp) {
+            hal::RadiotapTimestamp ts;
+            ts.unit = 3;
+            ts.value = static_cast<std::uint64_t>(t_rx_utc);
+            ts.value_ns = t_rx_utc;
+            ts.accuracy = 3;
+            b.rx_timestamp = ts;
+        }
+        return b;
+    }
+    engine::Fix fix(double t_s) {
+        engine::Fix f;
+        f.device = "sp1";
+        f.t_utc = hal::utc_from_ns(kUtc0Ns + std::llround(t_s * 1e9));
+        f.enu_m = position(t_s) + 0.5 * Eigen::Vector3d(n01(rng), n01(rng), 0.0);
+        f.cov_enu_m2 = Eigen::Vector3d(0.25, 0.25, 1.0).asDiagonal();
+        return f;
+    }
+    // Runs the chain for duration_s: beacons every 0.1 s, a fix every 1 s.
+    std::vector<engine::Fix> run(WifiChain& chain, double duration_s, bool with_fixes = true,
+                                 double start_s = 0.0) {
+        std::vector<engine::Fix> wifi_fixes;
+        for (int k = 0; k < static_cast<int>(duration_s * 10); ++k) {
+            const double t = start_s + 0.1 * k;
+            if (with_fixes && k % 10 == 0) chain.on_gnss_fix(fix(t), frame);
+            for (std::size_t ap = 0; ap < aps.size(); ++ap) {
+                auto out = chain.on_beacon(beacon(ap, t + 0.001 * static_cast<double>(ap)), mapping, frame);
+                if (out.fix) wifi_fixes.push_back(*out.fix);
+            }
+        }
+        return wifi_fixes;
+    }
+};
+
+TEST(WifiChain, LocatesApsAndPositionsFromThem) {
+    Walk w;
+    WifiChain chain;
+    const auto fixes = w.run(chain, 330.0);
+    ASSERT_EQ(chain.aps().size(), 4u);
+    std::size_t i = 0;
+    for (const auto& [bssid, rec] : chain.aps()) {
+        ASSERT_TRUE(rec.location.valid) << i;
+        const double err = (rec.location.ap_enu_m.head<2>() - w.aps[i].head<2>()).norm();
+        const double sigma = std::sqrt(rec.location.cov_enu_m2.topLeftCorner<2, 2>().trace());
+        EXPECT_LT(err, 2.0) << i;
+        EXPECT_LT(err, 4.0 * sigma + 0.3) << i;  // the covariance is not wildly overconfident
+        ASSERT_TRUE(rec.clock.has_value());
+        EXPECT_FALSE(rec.clock->includes_propagation);  // synced with the located AP's range
+        EXPECT_NEAR(rec.clock->rate_ppb, -w.ppm[i] * 1e3, 1.0) << i;
+        EXPECT_EQ(rec.devices, std::vector<std::string>{"sp1"});
+        ++i;
+    }
+    EXPECT_EQ(chain.counters().locks, 0u);  // the tracker is opt-in
+    EXPECT_EQ(chain.counters().too_coarse, 0u);
+    EXPECT_GT(chain.counters().rx_timestamp_used, 0u);
+    ASSERT_GT(fixes.size(), 100u);
+    // The last minute's WiFi fixes against the truth.
+    double sum2 = 0.0;
+    int n = 0;
+    for (const auto& f : fixes) {
+        const double t_s = static_cast<double>(hal::to_ns(*f.t_utc) - kUtc0Ns) * 1e-9;
+        if (t_s < 270.0) continue;
+        EXPECT_EQ(f.source, engine::FixSource::Wifi);
+        sum2 += (f.enu_m.head<2>() - Walk::position(t_s).head<2>()).squaredNorm();
+        ++n;
+    }
+    ASSERT_GT(n, 30);
+    EXPECT_LT(std::sqrt(sum2 / n), 2.0);
+    // Records changed since a revision: all four, and none after the latest.
+    EXPECT_EQ(chain.changed_since(0).size(), 4u);
+    EXPECT_TRUE(chain.changed_since(chain.revision()).empty());
+}
+
+TEST(WifiChain, KernelTimeSyncsButLocatesNothing) {
+    Walk w;
+    engine::WifiChainConfig cfg;
+    cfg.rx_clock = engine::RxTimestampClock::Ignore;
+    WifiChain chain(cfg);
+    w.run(chain, 30.0);
+    EXPECT_GT(chain.counters().too_coarse, 1000u);
+    EXPECT_EQ(chain.counters().observations, 0u);
+    EXPECT_EQ(chain.counters().rx_timestamp_used, 0u);
+    for (const auto& [bssid, rec] : chain.aps()) {
+        EXPECT_FALSE(rec.location.valid);
+        EXPECT_TRUE(rec.clock.has_value());  // 100 us timing still gives the clock rate
+    }
+}
+
+TEST(WifiChain, StoredApsPositionTheDeviceWithoutLocatingFirst) {
+    Walk w;
+    WifiChain chain;
+    for (std::size_t i = 0; i < w.aps.size(); ++i) {
+        engine::StoredAp s;
+        s.bssid = {0x02, 0x5e, 0xa0, 0x01, 0x00, static_cast<std::uint8_t>(i + 1)};
+        const engine::Geodetic g = w.frame.to_geodetic(w.aps[i]);
+        s.lat_deg = g.lat_deg;
+        s.lon_deg = g.lon_deg;
+        s.h_m = g.h_m;
+        s.cov_enu_m2 = Eigen::Matrix3d::Identity() * 0.25;
+        chain.load_ap(s);
+    }
+    // 20 s with fixes (clock sync against the known positions), then 20 s without.
+    w.run(chain, 20.0, true);
+    for (const auto& [bssid, rec] : chain.aps()) EXPECT_TRUE(rec.location.valid);
+    const auto indoors = w.run(chain, 20.0, false, 20.0);
+    ASSERT_GT(indoors.size(), 10u);
+    // South of all four APs (HDOP about 3) with clocks extrapolated from the sync.
+    double sum2 = 0.0;
+    for (const auto& f : indoors) {
+        const double t_s = static_cast<double>(hal::to_ns(*f.t_utc) - kUtc0Ns) * 1e-9;
+        const double err = (f.enu_m.head<2>() - Walk::position(t_s).head<2>()).norm();
+        EXPECT_LT(err, 8.0) << t_s;
+        sum2 += err * err;
+    }
+    EXPECT_LT(std::sqrt(sum2 / static_cast<double>(indoors.size())), 3.5);
+}
+
+TEST(WifiChain, PeerObservationsLocateWithoutOwnFixes) {
+    Walk w;
+    WifiChain sharer;
+    WifiChain listener;
+    std::size_t shared = 0;
+    for (int k = 0; k < 1200; ++k) {
+        const double t = 0.1 * k;
+        if (k % 10 == 0) {
+            for (const auto& o : sharer.on_gnss_fix(w.fix(t), w.frame)) {
+                listener.on_peer_observation("sp1", o, w.frame);
+                ++shared;
+            }
+        }
+        for (std::size_t ap = 0; ap < w.aps.size(); ++ap) sharer.on_beacon(w.beacon(ap, t), w.mapping, w.frame);
+    }
+    EXPECT_GT(shared, 4000u);
+    EXPECT_EQ(listener.counters().peer_observations, shared);
+    for (const auto& [bssid, rec] : listener.aps()) EXPECT_TRUE(rec.location.valid);
+}
+
+TEST(WifiChain, ThesisPresets) {
+    const auto t1 = engine::waploc_thesis_test(1);
+    EXPECT_EQ(t1.locator.policy, engine::ReferencePolicy::KeepFirst);
+    EXPECT_EQ(t1.locator.max_references, 3u);
+    EXPECT_FALSE(t1.track_after_lock);
+    const auto t4 = engine::waploc_thesis_test(4);
+    EXPECT_EQ(t4.locator.policy, engine::ReferencePolicy::ReplaceByHdop);
+    EXPECT_EQ(t4.locator.max_references, 7u);
+    EXPECT_DOUBLE_EQ(t4.sync.resync_interval_s, 10.0);
+    EXPECT_THROW(engine::waploc_thesis_test(5), std::invalid_argument);
+}
+
+}  // namespace

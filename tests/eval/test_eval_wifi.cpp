@@ -1,0 +1,100 @@
+// seampos eval on a short simulated Table 4-1 recording (4 APs, 2 phones,
+// 90 s): per-AP rows, the Table 4-1 test runs the thesis rows ask for, and the
+// AP error against the locator's Cramér-Rao bound.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "eval_support.hpp"
+#include "tools/eval/eval.hpp"
+#include "tools/sim/simulate.hpp"
+
+namespace seampos {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kDuration_s = 90.0;
+
+sim::Scenario short_table41() {
+    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-four-gnss"));
+    s.duration_s = kDuration_s;
+    s.devices.resize(2);
+    return s;
+}
+
+class EvalWifi : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        dir_ = new test::EvalTempDir;
+        scenario_ = new sim::Scenario(short_table41());
+        sim::simulate(*scenario_, {}, dir_->path() / "rec");
+        evaluation_ = new json(eval::evaluate_recording(dir_->path() / "rec", {}));
+    }
+    static void TearDownTestSuite() {
+        delete evaluation_;
+        delete scenario_;
+        delete dir_;
+    }
+    static test::EvalTempDir* dir_;
+    static sim::Scenario* scenario_;
+    static json* evaluation_;
+};
+test::EvalTempDir* EvalWifi::dir_ = nullptr;
+sim::Scenario* EvalWifi::scenario_ = nullptr;
+json* EvalWifi::evaluation_ = nullptr;
+
+TEST_F(EvalWifi, EveryApHasARowAndEveryTestARun) {
+    const json& e = *evaluation_;
+    ASSERT_EQ(e["aps"].size(), scenario_->aps.size());
+    for (std::size_t i = 0; i < scenario_->aps.size(); ++i) {
+        EXPECT_EQ(e["aps"][i]["bssid"], scenario_->aps[i].bssid);
+        EXPECT_TRUE(e["aps"][i].contains("crlb_rms_m"));
+    }
+    ASSERT_TRUE(e["wifi_tests"].is_object());
+    for (const char* n : {"1", "2", "3", "4"}) {
+        ASSERT_TRUE(e["wifi_tests"].contains(n)) << n;
+        EXPECT_EQ(e["wifi_tests"][n]["config"]["test"], std::stoi(n));
+        EXPECT_EQ(e["wifi_tests"][n]["aps"].size(), scenario_->aps.size());
+    }
+    // Test 1 keeps 3 references, test 2 replaces among 7 (engine::waploc_thesis_test).
+    EXPECT_EQ(e["wifi_tests"]["1"]["config"]["max_references"], 3);
+    EXPECT_EQ(e["wifi_tests"]["2"]["config"]["max_references"], 7);
+    EXPECT_TRUE(e["wifi_config"]["test"].is_null());
+    ASSERT_EQ(e["thesis"].size(), scenario_->thesis.size());
+    for (const auto& r : e["thesis"]) EXPECT_NE(r["note"].get<std::string>().find("test "), std::string::npos);
+}
+
+TEST_F(EvalWifi, ApsAreLocatedWithinALooseFactorOfTheBound) {
+    const json& o = (*evaluation_)["ap_overall"];
+    ASSERT_GT(o["located"].get<int>(), 0) << "no AP located: " << o.dump();
+    ASSERT_TRUE(o["ap_crlb_m"].is_number());
+    const double crlb = o["ap_crlb_m"].get<double>();
+    EXPECT_GT(crlb, 0.0);
+    EXPECT_TRUE(std::isfinite(crlb));
+    const double rmse = o["ap_error_rmse_m"].get<double>();
+    std::printf("table4-1 (2 phones, %.0f s): AP rmse %.3f m, crlb %.3f m, ratio %.3f, %d samples\n",
+                kDuration_s, rmse, crlb, o["ap_crlb_ratio"].get<double>(), o["samples"].get<int>());
+    EXPECT_LE(rmse, 3.0 * crlb);
+    // Keep-first (test 1) may keep three positions too close to locate within
+    // max_located_sigma_m on this short two-phone walk; it must then say so.
+    for (const auto& r : (*evaluation_)["thesis"]) {
+        const bool test1 = r["label"].get<std::string>().find("test 1") != std::string::npos;
+        if (test1 && !r["ours"].is_number()) {
+            EXPECT_NE(r["note"].get<std::string>().find("no AP located"), std::string::npos) << r.dump();
+        } else {
+            EXPECT_TRUE(r["ours"].is_number()) << r.dump();
+        }
+    }
+}
+
+TEST_F(EvalWifi, ReportShowsTheApTables) {
+    const std::string text = eval::format_report(*evaluation_);
+    EXPECT_NE(text.find("access points (main run)"), std::string::npos);
+    EXPECT_NE(text.find("test 4"), std::string::npos);
+    EXPECT_NE(text.find(scenario_->aps[0].bssid), std::string::npos);
+}
+
+}  // namespace
+}  // namespace seampos
