@@ -22,14 +22,14 @@ cat "${work}/probe.txt"
 ir_of() {
     local f
     f=$(grep -l "^desc: Trigger: Client Request: $1" "${work}"/cg.out* | head -n1)
-    awk '/^totals:/{print $2}' "${f}"
+    sed -n 's/^totals: *\([0-9]*\).*/\1/p' "${f}"
 }
 beacons_ir=$(ir_of beacons)
 solves_ir=$(ir_of solves)
 chain_ir=$(ir_of chain)
 chain_beacons=$(awk '/^chain beacons/{print $3}' "${work}/probe.txt")
 awk -v b="${beacons_ir}" -v n="${n}" -v s="${solves_ir}" -v m="${m}" -v c="${chain_ir}" -v k="${chain_beacons}" 'BEGIN{
-    printf "decode + timing + sync: %d instructions for %d beacons = %.0f per beacon\n", b, n, b/n
-    printf "solve_ap (8 x 16):      %d instructions for %d solves = %.0f per solve\n", s, m, s/m
-    if (k > 0) printf "WifiChain::on_beacon:   %d instructions for %d beacons = %.0f per beacon (decode, 1 Hz fixes included)\n", c, k, c/k
+    printf "decode + timing + sync: %s instructions for %d beacons = %.0f per beacon\n", b, n, b/n
+    printf "solve_ap (8 x 16):      %s instructions for %d solves = %.0f per solve\n", s, m, s/m
+    if (k > 0) printf "WifiChain::on_beacon:   %s instructions for %d beacons = %.0f per beacon (decode, 1 Hz fixes included)\n", c, k, c/k
 }'

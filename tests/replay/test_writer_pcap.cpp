@@ -227,6 +227,11 @@ TEST(WriterPcap, KilledWriterLeavesWholeRecordsUpToAPageCut) {
         const auto file = folder / "d0/wifi.pcap";
         if (!std::filesystem::exists(file)) continue;  // killed before the first record
         const std::string bytes = test::read_file(file);
+        // Killed between creating the file and its header's one write(2): empty.
+        if (bytes.size() < kPcapFileHeaderBytes) {
+            EXPECT_EQ(bytes.size(), 0u) << "round " << round << ": torn file header";
+            continue;
+        }
         std::size_t records = 0;
         const std::size_t whole = whole_records_end(bytes, records);
         // The writer only ever writes whole records; the one way a tail is torn is
