@@ -8,17 +8,6 @@
 
 namespace seampos::engine {
 
-namespace {
-
-constexpr double kNsPerSecond = 1e9;
-constexpr double kMPerNs = kSpeedOfLightMps / kNsPerSecond;
-
-double seconds_between(std::int64_t a_ns, std::int64_t b_ns) {
-    return static_cast<double>(b_ns - a_ns) / kNsPerSecond;
-}
-
-}  // namespace
-
 namespace ap_tracker_model {
 
 double pseudorange(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m) {
@@ -50,7 +39,7 @@ Eigen::Matrix4d process_noise(double dt_s, const ClockNoise& noise) {
 
 ApTracker::ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrackerConfig config)
     : config_(config), base_(lock), t_ns_(t_lock_utc_ns), ap_up_m_(lock.ap_enu_m.z()) {
-    const double dt = seconds_between(hal::to_ns(lock.t0_utc), t_lock_utc_ns);
+    const double dt = hal::seconds_between(hal::to_ns(lock.t0_utc), t_lock_utc_ns);
     x_ << lock.ap_enu_m.x(), lock.ap_enu_m.y(), lock.b0_m + lock.b1_mps * dt, lock.b1_mps;
     // The lock's [e, n, b0, b1] covariance carried to t_lock (b = b0 + b1·dt).
     Eigen::Matrix4d a = Eigen::Matrix4d::Identity();
@@ -65,7 +54,7 @@ ApTracker::ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrack
 }
 
 void ApTracker::predict_to(std::int64_t t_ns) {
-    const double dt = seconds_between(t_ns_, t_ns);
+    const double dt = hal::seconds_between(t_ns_, t_ns);
     if (dt <= 0.0) return;
     const Eigen::Matrix4d f = ap_tracker_model::transition(dt);
     x_ = f * x_;
@@ -75,14 +64,14 @@ void ApTracker::predict_to(std::int64_t t_ns) {
 
 TrackOutcome ApTracker::update(const ApObservation& obs) {
     const std::int64_t t = hal::to_ns(obs.t_rx_utc);
-    if (seconds_between(t, t_ns_) > config_.max_step_back_s) {
+    if (hal::seconds_between(t, t_ns_) > config_.max_step_back_s) {
         ++counters_.out_of_order;
         return TrackOutcome::OutOfOrder;
     }
     predict_to(t);
     // A slightly older pseudorange (a peer's, delivered after our own) sees the
     // bias as it was then: b + b1·dt with dt < 0 (its process noise is ignored).
-    const double dt_back = std::min(0.0, seconds_between(t_ns_, t));
+    const double dt_back = std::min(0.0, hal::seconds_between(t_ns_, t));
     const Eigen::Vector3d rx = obs.rx_enu_m + obs.rx_offset_m;
     const double p_m = static_cast<double>(t - obs.t_tx_ap_ns - base_.bias_anchor_ns) * kMPerNs;
     Eigen::RowVector4d h = ap_tracker_model::jacobian(x_, ap_up_m_, rx);
@@ -91,7 +80,7 @@ TrackOutcome ApTracker::update(const ApObservation& obs) {
     const double timing_ns2 = obs.t_rx_sigma_ns * obs.t_rx_sigma_ns + obs.tx_sigma_ns * obs.tx_sigma_ns;
     const auto last = last_by_device_.find(obs.device);
     const double since_s = last == last_by_device_.end() ? config_.fix_error_correlation_s
-                                                         : std::abs(seconds_between(last->second, t));
+                                                         : std::abs(hal::seconds_between(last->second, t));
     const double inflation =
         config_.fix_error_correlation_s > 0.0
             ? std::clamp(config_.fix_error_correlation_s / std::max(since_s, 1e-3), 1.0, 1e4)

@@ -95,10 +95,11 @@ std::optional<Fix> Engine::on_beacon(const hal::WifiBeacon& b) {
     keep_module_fix(*out.fix);
     const auto g = last_gnss_.find(b.device);
     if (g != last_gnss_.end() && g->second.t_utc && out.fix->t_utc) {
-        const double age_s =
-            static_cast<double>(hal::to_ns(*out.fix->t_utc) - hal::to_ns(*g->second.t_utc)) * 1e-9;
-        const auto sigma_h = [](const Fix& f) { return f.cov_enu_m2.topLeftCorner<2, 2>().trace(); };
-        if (age_s <= config_.wifi.gnss_fresh_s && sigma_h(g->second) <= sigma_h(*out.fix)) return std::nullopt;
+        const double age_s = hal::seconds_between(hal::to_ns(*g->second.t_utc), hal::to_ns(*out.fix->t_utc));
+        if (age_s <= config_.wifi.gnss_fresh_s &&
+            horizontal_sigma_m(g->second.cov_enu_m2) <= horizontal_sigma_m(out.fix->cov_enu_m2)) {
+            return std::nullopt;
+        }
     }
     ++counters_.fixes;
     ++counters_.wifi_fixes;

@@ -82,4 +82,8 @@ ErrorFigures error_figures(const Eigen::Matrix3d& cov_enu_m2) {
     return f;
 }
 
+double horizontal_sigma_m(const Eigen::Matrix3d& cov_enu_m2) {
+    return std::sqrt(std::max(cov_enu_m2(0, 0) + cov_enu_m2(1, 1), 0.0));
+}
+
 }  // namespace seampos::engine

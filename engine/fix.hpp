@@ -43,4 +43,7 @@ struct ErrorFigures {
 };
 ErrorFigures error_figures(const Eigen::Matrix3d& cov_enu_m2);
 
+// √(σ_e² + σ_n²): the horizontal 1σ radius of an ENU covariance.
+double horizontal_sigma_m(const Eigen::Matrix3d& cov_enu_m2);
+
 }  // namespace seampos::engine

@@ -12,8 +12,6 @@ constexpr double kNsPerS = 1e9;
 // 1 µs TSF truncation: uniform over one microsecond.
 const double kTsfSigmaNs = 1000.0 / std::sqrt(12.0);
 
-double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
-
 // Splits a double number of ns into a whole part and a remainder in [-0.5, 0.5].
 std::int64_t whole_of(double ns) { return static_cast<std::int64_t>(std::llround(ns)); }
 
@@ -50,7 +48,7 @@ double ApClockState::offset_sigma_ns() const { return std::sqrt(std::max(cov_ns_
 double ApClockState::rate_sigma_ppb() const { return std::sqrt(std::max(cov_ns_ppb(1, 1), 0.0)); }
 
 OffsetAt offset_at(const ApClockState& state, hal::UtcTime t, const ClockNoise& noise) {
-    const double dt_s = seconds(hal::to_ns(t) - hal::to_ns(state.t_utc));
+    const double dt_s = hal::seconds_of(hal::to_ns(t) - hal::to_ns(state.t_utc));
     const double delta_ns = state.offset_frac_ns + state.rate_ppb * dt_s;
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     const Eigen::Matrix2d p = f * state.cov_ns_ppb * f.transpose() +
@@ -82,12 +80,12 @@ ApClockSync::ApClockSync(ApClockSyncConfig config) : config_(config) {}
 // the propagation knowledge changing meaning of the state.
 bool ApClockSync::needs_restart(std::int64_t t_ns) {
     if (!started_) return true;
-    if (seconds(t_ns - t_k_ns_) > config_.max_gap_s) {
+    if (hal::seconds_of(t_ns - t_k_ns_) > config_.max_gap_s) {
         ++counters_.gap_restarts;
         return true;
     }
     const bool due = config_.resync_interval_s > 0.0 &&
-                     seconds(t_ns - t_start_ns_) >= config_.resync_interval_s;
+                     hal::seconds_of(t_ns - t_start_ns_) >= config_.resync_interval_s;
     if (due || resync_requested_) {
         ++counters_.resyncs;
         return true;
@@ -146,7 +144,7 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
 // gap or a resync far better than its phase does.
 void ApClockSync::start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2,
                         bool propagation_known) {
-    const double dt_s = started_ ? seconds(t_ns - t_k_ns_) : 0.0;
+    const double dt_s = started_ ? hal::seconds_of(t_ns - t_k_ns_) : 0.0;
     double rate = 0.0;
     double rate_var = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
     if (started_ && rate_known_) {
@@ -167,7 +165,7 @@ void ApClockSync::start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2,
 }
 
 void ApClockSync::predict_to(std::int64_t t_ns) {
-    const double dt_s = seconds(t_ns - t_k_ns_);
+    const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
     p_ = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
@@ -249,7 +247,7 @@ std::vector<allan::AdevPoint> ApClockSync::allan_report() const {
     for (std::size_t i = first; i < phase_.size(); ++i) {
         x_s.push_back((static_cast<double>(phase_[i].y_ns - y0) + phase_[i].y_frac_ns) * 1e-9);
     }
-    return allan::overlapping_adev_octaves(x_s, seconds(tau0_ns));
+    return allan::overlapping_adev_octaves(x_s, hal::seconds_of(tau0_ns));
 }
 
 }  // namespace seampos::engine

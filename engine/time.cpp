@@ -31,7 +31,6 @@ std::int64_t floor_div(std::int64_t a, std::int64_t b) {
 
 std::int64_t round_to_second(std::int64_t t_ns) { return floor_div(t_ns + kNs / 2, kNs); }
 
-double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
 
 // Leap seconds are inserted or removed only at the end of a UTC day, so a
 // one-second disagreement there is trusted at once; elsewhere it needs confirming.
@@ -83,14 +82,14 @@ Eigen::Matrix2d process_noise(double dt_s, const ClockNoise& noise) {
 
 hal::UtcTime ClockMapping::to_utc(hal::MonoTime t) const {
     const std::int64_t t_ns = hal::to_ns(t);
-    const double corr_ns = frac_ns + rate_ppb * seconds(t_ns - hal::to_ns(t_ref));
+    const double corr_ns = frac_ns + rate_ppb * hal::seconds_of(t_ns - hal::to_ns(t_ref));
     std::int64_t utc_ns = t_ns + offset_ns + std::llround(corr_ns);
     if (last_step && t_ns < hal::to_ns(last_step->t_mono)) utc_ns -= last_step->step_ns;
     return hal::utc_from_ns(utc_ns);
 }
 
 double ClockMapping::sigma_at_ns(hal::MonoTime t) const {
-    const double dt_s = seconds(hal::to_ns(t) - hal::to_ns(t_ref));
+    const double dt_s = hal::seconds_of(hal::to_ns(t) - hal::to_ns(t_ref));
     const Eigen::RowVector2d j{1.0, dt_s};
     const double var = (j * cov_ns_ppb * j.transpose())(0, 0) +
                        clock_model::process_noise(dt_s, noise)(0, 0) +
@@ -113,7 +112,7 @@ void ClockMapper::fold_offset() {
 void ClockMapper::predict_to(std::int64_t t_ns) {
     const std::int64_t dt_ns = t_ns - t_k_ns_;
     if (dt_ns == 0) return;
-    const double dt_s = seconds(dt_ns);
+    const double dt_s = hal::seconds_of(dt_ns);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
     p_ = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
@@ -151,7 +150,7 @@ bool ClockMapper::update(double innovation, double r_ns2) {
 }
 
 double ClockMapper::predicted_sigma_ns(std::int64_t t_ns) const {
-    const double dt_s = seconds(t_ns - t_k_ns_);
+    const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
     return std::sqrt(std::max(p(0, 0), 0.0));
@@ -162,7 +161,7 @@ std::optional<std::int64_t> ClockMapper::predicted_label(std::int64_t t_ns) cons
         return std::nullopt;
     }
     const std::int64_t dt_ns = t_ns - t_k_ns_;
-    const double residual_ns = x_(0) + x_(1) * seconds(dt_ns);
+    const double residual_ns = x_(0) + x_(1) * hal::seconds_of(dt_ns);
     return round_to_second(anchor_utc_ns_ + dt_ns + std::llround(residual_ns));
 }
 
@@ -307,7 +306,7 @@ void ClockMapper::on_pps(const hal::PpsEdge& edge) {
 void ClockMapper::count_missing(std::int64_t t_ns) {
     if (t_prev_edge_ns_) {
         const double rate = rate_known_ ? x_(1) * 1e-9 : 0.0;
-        const double gap_s = seconds(t_ns - *t_prev_edge_ns_) * (1.0 + rate);
+        const double gap_s = hal::seconds_of(t_ns - *t_prev_edge_ns_) * (1.0 + rate);
         const auto n = static_cast<std::int64_t>(std::llround(gap_s));
         if (n > 1) counters_.edges_missing += static_cast<std::uint64_t>(n - 1);
     }
@@ -386,7 +385,7 @@ std::optional<ClockMapping> ClockMapper::mapping() const {
     if (mode_ == Mode::None) return std::nullopt;
     const std::int64_t t_ref_ns = std::max(t_last_event_ns_.value_or(t_k_ns_), t_k_ns_);
     const std::int64_t dt_ns = t_ref_ns - t_k_ns_;
-    const double dt_s = seconds(dt_ns);
+    const double dt_s = hal::seconds_of(dt_ns);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     const Eigen::Vector2d x = clock_model::transition(x_, dt_s);
     const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);

@@ -15,10 +15,6 @@ namespace seampos::engine {
 
 namespace {
 
-constexpr double kMPerNs = kSpeedOfLightMps * 1e-9;
-
-double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
-
 // Unit vector from the AP to the receiver (∂‖rx − ap‖/∂ap = −los); zero when
 // they coincide, so the Jacobian stays finite.
 Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx) {
@@ -186,7 +182,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         const double n = static_cast<double>(ref.pseudoranges.size());
         for (const auto& pr : ref.pseudoranges) {
             pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, ref.rx_cov_enu_m2 * n,
-                               seconds(pr.t_rx_ns - hal::to_ns(in.t0_utc)), pr.p_rel_m,
+                               hal::seconds_of(pr.t_rx_ns - hal::to_ns(in.t0_utc)), pr.p_rel_m,
                                pr.timing_var_m2});
         }
     }
@@ -378,7 +374,7 @@ double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen
 }
 
 double ApSolution::offset_rel_ns(hal::UtcTime t) const {
-    return (b0_m + b1_mps * seconds(hal::to_ns(t) - hal::to_ns(t0_utc))) / kMPerNs;
+    return (b0_m + b1_mps * hal::seconds_of(hal::to_ns(t) - hal::to_ns(t0_utc))) / kMPerNs;
 }
 
 ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
@@ -440,7 +436,7 @@ void ApLocator::start_new_window() {
 // longer rather than handing on a prior it cannot support.
 void ApLocator::maybe_close_window(std::int64_t t_ns) {
     if (!window_open_ || config_.clock_window_s <= 0.0) return;
-    const double age_s = seconds(t_ns - t0_ns_);
+    const double age_s = hal::seconds_of(t_ns - t0_ns_);
     if (age_s <= config_.clock_window_s) return;
     if (window_solution_good() || age_s > config_.clock_window_s * config_.max_window_factor) {
         start_new_window();

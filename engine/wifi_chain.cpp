@@ -8,16 +8,11 @@ namespace seampos::engine {
 
 namespace {
 
-constexpr double kNsPerSecond = 1e9;
 // How close the radiotap timestamp must be to the kernel time (raw, or mapped
 // to UTC) to be taken as that clock: airtime (≤ 3 ms for a long 1 Mb/s
 // beacon) plus host latency fit well inside; another clock is years away.
 constexpr std::int64_t kSameClockNs = 10'000'000;
 constexpr std::size_t kMaxWaiting = 4096;
-
-double seconds_between(std::int64_t a_ns, std::int64_t b_ns) {
-    return static_cast<double>(b_ns - a_ns) / kNsPerSecond;
-}
 
 double unit_ns(std::uint8_t unit) {
     switch (unit) {
@@ -25,10 +20,6 @@ double unit_ns(std::uint8_t unit) {
         case 1: return 1e3;   // us
         default: return 1.0;  // 2 (spec) and 3 (Linux): ns
     }
-}
-
-double horizontal_sigma_m(const Eigen::Matrix3d& cov) {
-    return std::sqrt(std::max(cov(0, 0) + cov(1, 1), 0.0));
 }
 
 // The radio's declared accuracy, else its resolution's quantisation.
@@ -126,13 +117,13 @@ bool WifiChain::located_for_use(const hal::MacAddress& bssid) const {
 std::optional<Eigen::Vector3d> WifiChain::position_at(const DeviceState& dev, std::int64_t t_ns) const {
     if (dev.fixes.empty()) return std::nullopt;
     const TimedFix& last = dev.fixes.back();
-    if (std::abs(seconds_between(last.t_utc_ns, t_ns)) > config_.max_fix_gap_s) return std::nullopt;
+    if (std::abs(hal::seconds_between(last.t_utc_ns, t_ns)) > config_.max_fix_gap_s) return std::nullopt;
     if (dev.fixes.size() < 2) return last.enu_m;
     const TimedFix& prev = dev.fixes.front();
-    const double span_s = seconds_between(prev.t_utc_ns, last.t_utc_ns);
+    const double span_s = hal::seconds_between(prev.t_utc_ns, last.t_utc_ns);
     if (span_s <= 0.0 || span_s > config_.max_fix_gap_s) return last.enu_m;
     const Eigen::Vector3d v = (last.enu_m - prev.enu_m) / span_s;
-    return last.enu_m + v * seconds_between(last.t_utc_ns, t_ns);
+    return last.enu_m + v * hal::seconds_between(last.t_utc_ns, t_ns);
 }
 
 // Sync runs only while the device is GNSS-disciplined and placed: then the
@@ -173,7 +164,7 @@ void WifiChain::remember_range(const hal::MacAddress& bssid, DeviceState& dev, c
     if (!range) return;
     const std::int64_t t = hal::to_ns(timing.t_rx_utc);
     std::erase_if(dev.recent, [&](const RecentRange& r) {
-        return r.bssid == bssid || seconds_between(r.t_utc_ns, t) > config_.position_window_s;
+        return r.bssid == bssid || hal::seconds_between(r.t_utc_ns, t) > config_.position_window_s;
     });
     dev.recent.push_back({bssid, t, *range, common_clock});
 }

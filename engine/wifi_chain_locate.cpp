@@ -9,19 +9,10 @@ namespace seampos::engine {
 
 namespace {
 
-constexpr double kNsPerSecond = 1e9;
 // A walking receiver's radial speed: what an AP clock rate measured with the
 // range unknown also holds (docs/sync.md), as a 1σ on the drift prior.
 constexpr double kWalkingRadialSpeedMps = 2.0;
 constexpr double kPeerSolveSpacingS = 1.0;  // peers' data alone solves at most this often
-
-double seconds_between(std::int64_t a_ns, std::int64_t b_ns) {
-    return static_cast<double>(b_ns - a_ns) / kNsPerSecond;
-}
-
-double horizontal_sigma_m(const Eigen::Matrix3d& cov) {
-    return std::sqrt(std::max(cov(0, 0) + cov(1, 1), 0.0));
-}
 
 void add_device(std::vector<std::string>& devices, const std::string& id) {
     const auto it = std::lower_bound(devices.begin(), devices.end(), id);
@@ -35,8 +26,8 @@ void add_device(std::vector<std::string>& devices, const std::string& id) {
 ApObservation WifiChain::observation(const std::string& device, const WaitingBeacon& w,
                                      const TimedFix& before, const TimedFix& after) const {
     const std::int64_t t = hal::to_ns(w.timing.t_rx_utc);
-    const double span = seconds_between(before.t_utc_ns, after.t_utc_ns);
-    const double alpha = span > 0.0 ? std::clamp(seconds_between(before.t_utc_ns, t) / span, 0.0, 1.0) : 1.0;
+    const double span = hal::seconds_between(before.t_utc_ns, after.t_utc_ns);
+    const double alpha = span > 0.0 ? std::clamp(hal::seconds_between(before.t_utc_ns, t) / span, 0.0, 1.0) : 1.0;
     const Eigen::Vector3d at = before.enu_m + alpha * (after.enu_m - before.enu_m);
     const TimedFix& ref = alpha < 0.5 ? before : after;
     ApObservation obs;
@@ -152,7 +143,7 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
         }
         const TimedFix* before = dev.fixes.empty() ? nullptr : &dev.fixes.back();
         const bool paired = before != nullptr && good && t >= before->t_utc_ns &&
-                            seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s &&
+                            hal::seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s &&
                             horizontal_sigma_m(before->cov_enu_m2) <= config_.max_reference_sigma_m;
         if (!paired) {
             ++counters_.unpaired;
@@ -199,9 +190,9 @@ void WifiChain::on_peer_observation(const std::string& sender, const PeerApObser
     const std::int64_t t = hal::to_ns(p.t_rx_utc);
     const bool own_fixes = std::any_of(devices_.begin(), devices_.end(), [&](const auto& d) {
         return !d.second.fixes.empty() &&
-               std::abs(seconds_between(d.second.fixes.back().t_utc_ns, t)) <= config_.max_fix_gap_s;
+               std::abs(hal::seconds_between(d.second.fixes.back().t_utc_ns, t)) <= config_.max_fix_gap_s;
     });
-    if (!own_fixes && seconds_between(last_peer_solve_ns_, t) >= kPeerSolveSpacingS) {
+    if (!own_fixes && hal::seconds_between(last_peer_solve_ns_, t) >= kPeerSolveSpacingS) {
         last_peer_solve_ns_ = t;
         solve_changed();
     }
@@ -241,13 +232,13 @@ void WifiChain::apply_loads(const LocalFrame& frame) {
 std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceState& dev, const LocalFrame& frame,
                                            hal::MonoTime t_mono, std::int64_t t_utc_ns) {
     if (dev.last_position_utc_ns &&
-        seconds_between(*dev.last_position_utc_ns, t_utc_ns) < config_.position_interval_s) {
+        hal::seconds_between(*dev.last_position_utc_ns, t_utc_ns) < config_.position_interval_s) {
         return std::nullopt;
     }
     std::vector<ApRangeInput> ranges;
     bool common = false;
     for (const auto& r : dev.recent) {
-        if (seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) continue;
+        if (hal::seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) continue;
         ranges.push_back(r.range);
         common = common || r.common_clock;
     }

@@ -10,8 +10,6 @@ namespace seampos::engine {
 
 namespace {
 
-constexpr double kMPerNs = kSpeedOfLightMps * 1e-9;
-
 Eigen::Vector3d unit_to(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
     const Eigen::Vector3d d = from - to;
     const double n = d.norm();

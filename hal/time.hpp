@@ -42,4 +42,9 @@ constexpr UtcTime utc_from_ns(std::int64_t ns) { return UtcTime{Duration{ns}}; }
 
 inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 
+// A span of int64 nanoseconds as seconds, for arithmetic in filters and models.
+constexpr double seconds_of(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
+// Seconds from from_ns to to_ns (negative when to_ns is earlier).
+constexpr double seconds_between(std::int64_t from_ns, std::int64_t to_ns) { return seconds_of(to_ns - from_ns); }
+
 }  // namespace seampos::hal
