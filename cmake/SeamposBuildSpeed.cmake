@@ -18,6 +18,15 @@
 #
 # Clang (the fuzz preset) builds no tests, so it gets no PCH.
 
+# The linker gcc/clang call (-fuse-ld=): lld (Debian package lld) links the
+# ~45 executables faster than GNU ld (bfd). Empty: the compiler's default.
+# Called at include time, before any subdirectory defines a target, so every
+# executable and shared library gets it.
+set(SEAMPOS_LINKER "" CACHE STRING "Linker passed as -fuse-ld= (lld, gold; empty: compiler default)")
+if(SEAMPOS_LINKER)
+    add_link_options(-fuse-ld=${SEAMPOS_LINKER})
+endif()
+
 # Off by default until a full CI run has measured it (docs/ci.md).
 option(SEAMPOS_PCH "Precompile the common headers of the test executables (GCC)" OFF)
 
@@ -97,7 +106,86 @@ function(_seampos_apply_test_pch target)
     endif()
 endfunction()
 
+# Unity (jumbo) builds: CMake concatenates up to SEAMPOS_UNITY_BATCH_SIZE
+# sources of one target into one TU, so gtest, Eigen, nlohmann-json, spdlog and
+# the standard headers are parsed (and their templates instantiated) once per
+# batch instead of once per file. Off by default, so build trees configured
+# before this option existed do not rebuild everything; the CI presets turn it
+# on (CMakePresets.json, the ci-* presets). Files of one target that define
+# the same name in an anonymous namespace (or as `static`) cannot share a TU:
+# such a file goes into SEAMPOS_UNITY_SKIP_FILES_BUILTIN below and is compiled
+# on its own (nobody renames anything in someone else's file for this); a whole
+# target can be taken out with SEAMPOS_UNITY_EXCLUDE(_BUILTIN) (docs/ci.md).
+option(SEAMPOS_UNITY "Unity (jumbo) build of the libraries and tests (CI presets)" OFF)
+set(SEAMPOS_UNITY_BATCH_SIZE 8 CACHE STRING "Sources per unity TU (SEAMPOS_UNITY)")
+set(SEAMPOS_UNITY_EXCLUDE "" CACHE STRING
+    "Targets built without unity batches although SEAMPOS_UNITY is on (;-list)")
+# Targets whose sources clash when concatenated (docs/ci.md lists the clash of each).
+set(SEAMPOS_UNITY_EXCLUDE_BUILTIN
+    # test_waploc.cpp and test_wifi_chain.cpp both define kUtc0Ns (and kC) in
+    # an anonymous namespace, and tests/engine_wifi is edited every day.
+    test_engine_wifi
+    # test_nl80211_ftm_dataset.cpp and test_nl80211_pcap.cpp both define
+    # kFamily: two of its three files would be compiled alone anyway.
+    test_nl80211
+    # test_wifi_integration.cpp's fixtures live in an anonymous namespace;
+    # included into a unity TU, GCC sees them as header-defined types and
+    # -Wsubobject-linkage (-Werror) rejects the TEST_F classes built on them.
+    test_daemon_wifi
+)
+# Single files (relative to the source root) that clash with another file of
+# their target: compiled on their own, the rest of the target stays batched.
+set(SEAMPOS_UNITY_SKIP_FILES_BUILTIN
+    drivers/gnss/gpsd_source.cpp   # its own kNmeaStream vs gnss/nmea_stream.hpp's
+    tools/sim/gnss_sim.cpp         # kNsPerS in an anonymous namespace, as in world.cpp
+    tests/daemon/test_time_protocol.cpp  # parse_line() in an anonymous namespace, as in test_protocol.cpp
+    tests/replay/test_tty_source.cpp     # local kLines shadows test_roundtrip.cpp's (-Wshadow)
+    tests/replay/test_import_nmea.cpp    # kS in an anonymous namespace, as in test_pacing.cpp
+    # The WiFi chain files under daily edit (issue #5): ftm_locator.cpp defines
+    # unit_from, Problem and Line in an anonymous namespace, as waploc.cpp does;
+    # the others are compiled alone too, so the next helper added there cannot
+    # break the engine's batch.
+    engine/ftm_locator.cpp
+    engine/waploc.cpp
+    engine/wifi_chain.cpp
+    engine/wifi_chain_locate.cpp
+    engine/wifi_chain_ftm.cpp
+)
+
+function(_seampos_skip_unity_files target)
+    get_target_property(sources ${target} SOURCES)
+    get_target_property(src_dir ${target} SOURCE_DIR)
+    foreach(src IN LISTS sources)
+        if(src MATCHES "^\\$<")
+            continue()
+        endif()
+        cmake_path(ABSOLUTE_PATH src BASE_DIRECTORY "${src_dir}" NORMALIZE OUTPUT_VARIABLE abs)
+        cmake_path(RELATIVE_PATH abs BASE_DIRECTORY "${PROJECT_SOURCE_DIR}" OUTPUT_VARIABLE rel)
+        if(rel IN_LIST SEAMPOS_UNITY_SKIP_FILES_BUILTIN)
+            set_source_files_properties("${abs}" TARGET_DIRECTORY ${target}
+                PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+        endif()
+    endforeach()
+endfunction()
+
+function(_seampos_apply_unity targets)
+    foreach(target IN LISTS targets)
+        _seampos_compiles_cxx(${target} compiles)
+        if(NOT compiles OR target IN_LIST SEAMPOS_UNITY_EXCLUDE
+           OR target IN_LIST SEAMPOS_UNITY_EXCLUDE_BUILTIN)
+            continue()
+        endif()
+        set_target_properties(${target} PROPERTIES
+            UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${SEAMPOS_UNITY_BATCH_SIZE})
+        _seampos_skip_unity_files(${target})
+    endforeach()
+endfunction()
+
 function(seampos_speed_up_build)
+    _seampos_collect_targets("${PROJECT_SOURCE_DIR}" all_targets)
+    if(SEAMPOS_UNITY)
+        _seampos_apply_unity("${all_targets}")
+    endif()
     if(NOT SEAMPOS_PCH OR NOT SEAMPOS_BUILD_TESTS OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
         return()
     endif()

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
+  build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev lld
   # libraries the engine, drivers and daemon link
   libeigen3-dev libbluetooth-dev libnl-3-dev libnl-genl-3-dev zlib1g-dev libgpiod-dev
   libgps-dev libgtest-dev libgmock-dev nlohmann-json3-dev libtomlplusplus-dev

@@ -29,10 +29,13 @@ run_preset() {
     stage "${preset}-test" ctest --preset "${preset}" -j "${jobs}" "$@"
 }
 
-run_preset asan
-run_preset fuzz
+# The ci-* presets are asan/fuzz/default plus the build-time switches of
+# cmake/SeamposBuildSpeed.cmake (unity batches, lld; docs/ci.md), in their own
+# build/ci-* folders, so developers' build/<preset> trees are left as they are.
+run_preset ci-asan
+run_preset ci-fuzz
 echo "==> stage times so far (all of them end up in ${times_file})"
 cat "${times_file}"
 # The full suite last, so its summary is the closing line.
-run_preset default
+run_preset ci-default
 printf '%-16s %5d s\n' total "${SECONDS}" >> "${times_file}"
