@@ -172,12 +172,15 @@ void read_wifi(TableReader r, engine::WifiChainConfig& w) {
     r.number("max_fix_gap_s", w.max_fix_gap_s, 0.01, 3600.0);
     r.number("max_ap_sigma_m", w.max_ap_sigma_m, 0.01, 1e4);
     r.number("max_located_sigma_m", w.max_located_sigma_m, 0.01, 1e6);
+    r.number("min_rival_cost_gap", w.min_rival_cost_gap, 0.0, 1e6);
+    r.number("min_located_cross_spread_m", w.min_located_cross_spread_m, 0.0, 1e4);
+    r.boolean("ftm", w.ftm.enabled);
     r.integer("min_position_aps", w.min_position_aps, 3, 64);
     r.number("position_interval_s", w.position_interval_s, 0.01, 3600.0);
     r.number("position_window_s", w.position_window_s, 0.01, 3600.0);
     r.number("gnss_fresh_s", w.gnss_fresh_s, 0.0, 3600.0);
     r.boolean("share_observations", w.share_observations);
-    r.integer("max_references", w.locator.max_references, 3, 1000);
+    r.integer("max_references", w.locator.max_references, 3, engine::kMaxApReferences);
     constexpr std::array<std::string_view, 2> kPolicies{"keep-first", "replace-by-hdop"};
     if (const auto i = choice(r, "policy", kPolicies)) {
         w.locator.policy = *i == 0 ? engine::ReferencePolicy::KeepFirst : engine::ReferencePolicy::ReplaceByHdop;

@@ -33,8 +33,7 @@ std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
             } else if constexpr (std::is_same_v<T, hal::WifiBeacon>) {
                 return on_beacon(meas);
             } else if constexpr (std::is_same_v<T, hal::WifiRange>) {
-                wifi_.on_range(meas, clock_mapping(meas.device));
-                return std::nullopt;
+                return arbitrate_wifi(meas.device, wifi_.on_range(meas, clock_mapping(meas.device)));
             } else {
                 return std::nullopt;  // sky and source events feed later modules
             }
@@ -87,13 +86,17 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
     return fix;
 }
 
-// The arbiter's rule for WiFi (docs/wifi-chain.md): published when the
-// device has no recent GNSS fix, or when WiFi's horizontal σ is smaller.
 std::optional<Fix> Engine::on_beacon(const hal::WifiBeacon& b) {
-    auto out = wifi_.on_beacon(b, clock_mapping(b.device), frame_);
+    return arbitrate_wifi(b.device, wifi_.on_beacon(b, clock_mapping(b.device), frame_));
+}
+
+// The arbiter's rule for WiFi (beacon TOA or FTM; docs/wifi-chain.md):
+// published when the device has no recent GNSS fix, or when WiFi's
+// horizontal σ is smaller.
+std::optional<Fix> Engine::arbitrate_wifi(const std::string& device, WifiOutput out) {
     if (!out.fix) return std::nullopt;
     keep_module_fix(*out.fix);
-    const auto g = last_gnss_.find(b.device);
+    const auto g = last_gnss_.find(device);
     if (g != last_gnss_.end() && g->second.t_utc && out.fix->t_utc) {
         const double age_s = hal::seconds_between(hal::to_ns(*g->second.t_utc), hal::to_ns(*out.fix->t_utc));
         if (age_s <= config_.wifi.gnss_fresh_s &&

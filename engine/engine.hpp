@@ -74,6 +74,7 @@ private:
 
     std::optional<Fix> on_gnss(const hal::GnssFix& g);
     std::optional<Fix> on_beacon(const hal::WifiBeacon& b);
+    std::optional<Fix> arbitrate_wifi(const std::string& device, WifiOutput out);
     void keep_module_fix(const Fix& fix);
     void share_observations(const std::string& device, std::vector<PeerApObservation> observations);
     ClockMapper& clock_of(const std::string& device);

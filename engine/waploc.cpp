@@ -15,37 +15,6 @@ namespace seampos::engine {
 
 namespace {
 
-// Unit vector from the AP to the receiver (∂‖rx − ap‖/∂ap = −los); zero when
-// they coincide, so the Jacobian stays finite.
-Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx) {
-    const Eigen::Vector3d d = rx - ap;
-    const double n = d.norm();
-    return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
-}
-
-// IRLS weight ψ(u)/u and loss ρ(u) of a normalised residual u = r/σ.
-double robust_weight(RobustLoss loss, double u, const ApLocatorConfig& c) {
-    const double a = std::abs(u);
-    switch (loss) {
-        case RobustLoss::None: return 1.0;
-        case RobustLoss::Huber: return a <= c.huber_k ? 1.0 : c.huber_k / a;
-        case RobustLoss::Cauchy: return 1.0 / (1.0 + (u / c.cauchy_c) * (u / c.cauchy_c));
-    }
-    return 1.0;
-}
-
-double robust_rho(RobustLoss loss, double u, const ApLocatorConfig& c) {
-    const double a = std::abs(u);
-    switch (loss) {
-        case RobustLoss::None: return 0.5 * u * u;
-        case RobustLoss::Huber:
-            return a <= c.huber_k ? 0.5 * u * u : c.huber_k * a - 0.5 * c.huber_k * c.huber_k;
-        case RobustLoss::Cauchy:
-            return 0.5 * c.cauchy_c * c.cauchy_c * std::log1p((u / c.cauchy_c) * (u / c.cauchy_c));
-    }
-    return 0.5 * u * u;
-}
-
 // The AP position of a state of either size, as 3D (2D: the fixed height).
 template <int N>
 Eigen::Vector3d ap_of(const Eigen::Matrix<double, N, 1>& x, double ap_up_m) {
@@ -53,67 +22,102 @@ Eigen::Vector3d ap_of(const Eigen::Matrix<double, N, 1>& x, double ap_up_m) {
     else return {x(0), x(1), x(2)};
 }
 
-// One window's weighted robust least-squares problem, 2D (N = 4) or 3D (N = 5).
+// One window's weighted robust least-squares problem, 2D (N = 4: e, n, b0, b1)
+// or 3D (N = 5), plus one offset o_k per reference: the AP clock's wander off
+// the line b0 + b1·t at that reference's epoch plus the reference fix's error
+// along the line of sight, which every pseudorange taken there shares. Their
+// prior N(0, C) couples the references: C = the clock's two-state process
+// noise integrated from the earliest reference (engine/time's process_noise)
+// + diag(losᵀ·Σ_fix·los). A linear clock over minutes is wrong for a white-FM
+// oscillator (2.3 ns at 1 s is 23 ns, 7 m, at 100 s), and treating it as one
+// made far-apart references look exact.
 template <int N>
 struct Problem {
-    using Vec = Eigen::Matrix<double, N, 1>;
-    using Mat = Eigen::Matrix<double, N, N>;
+    static constexpr int kMax = N + static_cast<int>(kMaxApReferences);
+    using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMax, 1>;
+    using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMax, kMax>;
+    using RefMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxApReferences, kMaxApReferences>;
     static constexpr int kPos = N - 2;
     struct Row {
         Eigen::Vector3d rx;
-        Eigen::Matrix3d rx_cov;  // already scaled by the reference's pseudorange count
         double t_s;
         double p_m;
-        double timing_var_m2;
+        double var_m2;       // timing + the clock's wander between the row and its reference epoch
+        int ref;
+    };
+    struct Ref {
+        Eigen::Vector3d rx;   // the fix (the line of sight of its error)
+        Eigen::Matrix3d rx_cov;
     };
     std::vector<Row> rows;
+    std::vector<Ref> refs;
+    RefMat clock_cov;         // offsets' clock part, m²
     double ap_up_m = 0.0;
-    Mat prior_info = Mat::Zero();
-    Vec prior_mean = Vec::Zero();
+    Eigen::Matrix<double, N, N> prior_info = Eigen::Matrix<double, N, N>::Zero();
+    Eigen::Matrix<double, N, 1> prior_mean = Eigen::Matrix<double, N, 1>::Zero();
     const ApLocatorConfig* config = nullptr;
 
+    int size() const { return N + static_cast<int>(refs.size()); }
     double predict(const Vec& x, const Row& r) const {
-        return (r.rx - ap_of<N>(x, ap_up_m)).norm() + x(N - 2) + x(N - 1) * r.t_s;
+        return (r.rx - ap_of(x)).norm() + x(N - 2) + x(N - 1) * r.t_s + x(N + r.ref);
     }
-    Eigen::Matrix<double, 1, N> jacobian(const Vec& x, const Row& r) const {
-        Eigen::Matrix<double, 1, N> j;
-        const Eigen::Vector3d u = unit_from(ap_of<N>(x, ap_up_m), r.rx);
-        for (int k = 0; k < kPos; ++k) j(k) = -u(k);
-        j(N - 2) = 1.0;
-        j(N - 1) = r.t_s;
-        return j;
+    Eigen::Vector3d ap_of(const Vec& x) const {
+        if constexpr (N == 4) return {x(0), x(1), ap_up_m};
+        else return {x(0), x(1), x(2)};
     }
-    // Fix covariance on the line of sight plus the timing variance.
-    double variance(const Vec& x, const Row& r) const {
-        const Eigen::Vector3d u = unit_from(ap_of<N>(x, ap_up_m), r.rx);
-        return u.dot(r.rx_cov * u) + r.timing_var_m2;
+    // The offsets' prior information at x (the fix part follows the line of sight).
+    RefMat offset_info(const Vec& x) const {
+        RefMat c = clock_cov;
+        const Eigen::Vector3d ap = ap_of(x);
+        for (std::size_t k = 0; k < refs.size(); ++k) {
+            const Eigen::Vector3d u = unit_from(ap, refs[k].rx);
+            c(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)) += std::max(u.dot(refs[k].rx_cov * u), 1e-6);
+        }
+        return c.ldlt().solve(RefMat::Identity(c.rows(), c.cols()));
+    }
+    double prior_cost(const Vec& x) const {
+        const Eigen::Matrix<double, N, 1> d = x.template head<N>() - prior_mean;
+        const auto o = x.tail(static_cast<Eigen::Index>(refs.size()));
+        return 0.5 * d.dot(prior_info * d) + 0.5 * o.dot(offset_info(x) * o);
     }
     double cost(const Vec& x, RobustLoss loss) const {
         double sum = 0.0;
-        for (const Row& r : rows) {
-            sum += robust_rho(loss, (r.p_m - predict(x, r)) / std::sqrt(variance(x, r)), *config);
-        }
-        const Vec d = x - prior_mean;
-        return sum + 0.5 * d.dot(prior_info * d);
+        for (const Row& r : rows) sum += robust_rho(loss, (r.p_m - predict(x, r)) / std::sqrt(r.var_m2), config->robust);
+        return sum + prior_cost(x);
     }
     // Normal equations at x with the IRLS weights of `loss`.
     void normal(const Vec& x, RobustLoss loss, Mat& a, Vec& g) const {
-        a = prior_info;
-        g = prior_info * (prior_mean - x);
+        const int n = size();
+        const auto k = static_cast<Eigen::Index>(refs.size());
+        a = Mat::Zero(n, n);
+        g = Vec::Zero(n);
+        a.template topLeftCorner<N, N>() = prior_info;
+        g.template head<N>() = prior_info * (prior_mean - x.template head<N>());
+        const RefMat info = offset_info(x);
+        a.bottomRightCorner(k, k) = info;
+        g.tail(k) = -info * x.tail(k);
         for (const Row& r : rows) {
-            const double var = variance(x, r);
             const double res = r.p_m - predict(x, r);
-            const double w = robust_weight(loss, res / std::sqrt(var), *config) / var;
-            const Eigen::Matrix<double, 1, N> j = jacobian(x, r);
-            a += w * j.transpose() * j;
-            g += w * j.transpose() * res;
+            const double w = robust_weight(loss, res / std::sqrt(r.var_m2), config->robust) / r.var_m2;
+            const Eigen::Vector3d u = unit_from(ap_of(x), r.rx);
+            Eigen::Matrix<double, 1, N> j;
+            for (int c = 0; c < kPos; ++c) j(c) = -u(c);
+            j(N - 2) = 1.0;
+            j(N - 1) = r.t_s;
+            const int o = N + r.ref;
+            a.template topLeftCorner<N, N>() += w * j.transpose() * j;
+            a.template block<N, 1>(0, o) += w * j.transpose();
+            a.template block<1, N>(o, 0) += w * j;
+            a(o, o) += w;
+            g.template head<N>() += w * j.transpose() * res;
+            g(o) += w * res;
         }
     }
 };
 
 // Levenberg-Marquardt (Marquardt's diagonal scaling) on one loss; returns iterations.
 template <int N>
-int lm_stage(const Problem<N>& pb, RobustLoss loss, Eigen::Matrix<double, N, 1>& x, bool& converged) {
+int lm_stage(const Problem<N>& pb, RobustLoss loss, typename Problem<N>::Vec& x, bool& converged) {
     using Vec = typename Problem<N>::Vec;
     using Mat = typename Problem<N>::Mat;
     double lambda = 1e-3;
@@ -148,9 +152,10 @@ int lm_stage(const Problem<N>& pb, RobustLoss loss, Eigen::Matrix<double, N, 1>&
 }
 
 // b0, b1 by linear least squares with the position held at ap (the start of
-// LM); with a drift prior b1 is taken from it and only b0 is fitted.
+// LM); with a drift prior b1 is taken from it and only b0 is fitted. The
+// offsets start at zero.
 template <int N>
-void init_clock(const Problem<N>& pb, const Eigen::Vector3d& ap, Eigen::Matrix<double, N, 1>& x,
+void init_clock(const Problem<N>& pb, const Eigen::Vector3d& ap, typename Problem<N>::Vec& x,
                 const std::optional<ApDriftPrior>& drift) {
     Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
@@ -171,21 +176,67 @@ void init_clock(const Problem<N>& pb, const Eigen::Vector3d& ap, Eigen::Matrix<d
     x(N - 1) = b(1);
 }
 
+// A reference's epoch: its fix's, else the mean time of its pseudoranges.
+std::int64_t reference_epoch_ns(const ApReference& ref) {
+    if (ref.epoch_utc_ns) return *ref.epoch_utc_ns;
+    if (ref.pseudoranges.empty()) return 0;
+    const std::int64_t first = ref.pseudoranges.front().t_rx_ns;
+    std::int64_t sum = 0;  // offsets from the first: seconds, far from overflow
+    for (const auto& pr : ref.pseudoranges) sum += pr.t_rx_ns - first;
+    return first + sum / static_cast<std::int64_t>(ref.pseudoranges.size());
+}
+
+// The clock part of the offsets' prior: the two-state clock process (white FM
+// + random-walk FM) run from the earliest reference epoch, offset-offset terms
+// Cov(o_j, o_k) = [F(t_k − t_j)·P_j]₀₀ for t_j ≤ t_k, in m².
+template <int N>
+typename Problem<N>::RefMat clock_offsets_cov(const std::vector<std::int64_t>& epochs, const ClockNoise& noise) {
+    const auto k = static_cast<Eigen::Index>(epochs.size());
+    typename Problem<N>::RefMat c = Problem<N>::RefMat::Zero(k, k);
+    std::vector<Eigen::Index> order(epochs.size());
+    for (Eigen::Index i = 0; i < k; ++i) order[static_cast<std::size_t>(i)] = i;
+    std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+        return epochs[static_cast<std::size_t>(a)] < epochs[static_cast<std::size_t>(b)];
+    });
+    std::vector<Eigen::Matrix2d> p(epochs.size(), Eigen::Matrix2d::Zero());  // [ns², ns·ppb; ppb²]
+    const auto t_of = [&](std::size_t i) { return epochs[static_cast<std::size_t>(order[i])]; };
+    for (std::size_t i = 1; i < order.size(); ++i) {
+        const double dt = hal::seconds_of(t_of(i) - t_of(i - 1));
+        const Eigen::Matrix2d f = clock_model::transition_jacobian(dt);
+        p[i] = f * p[i - 1] * f.transpose() + clock_model::process_noise(dt, noise);
+    }
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        for (std::size_t j = i; j < order.size(); ++j) {
+            const Eigen::Matrix2d f = clock_model::transition_jacobian(hal::seconds_of(t_of(j) - t_of(i)));
+            const double v = (f * p[i])(0, 0) * kMPerNs * kMPerNs;
+            c(order[i], order[j]) = v;
+            c(order[j], order[i]) = v;
+        }
+    }
+    return c;
+}
+
 template <int N>
 Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m) {
     Problem<N> pb;
     pb.config = &config;
     pb.ap_up_m = ap_up_m;
+    std::vector<std::int64_t> epochs;
+    // Within a reference's span (its pseudoranges lie around the fix) the clock
+    // wanders too: white FM's phase variance grows as h0/2 per second.
+    const double wander_m2_per_s = config.clock.h0 / 2.0 * kSpeedOfLightMps * kSpeedOfLightMps;
     for (const auto& ref : in.references) {
-        // The fix error is shared by every pseudorange taken at this position:
-        // scaling its covariance by their count makes the position count once.
-        const double n = static_cast<double>(ref.pseudoranges.size());
+        const std::int64_t epoch = reference_epoch_ns(ref);
+        const int k = static_cast<int>(pb.refs.size());
+        pb.refs.push_back({ref.rx_enu_m, ref.rx_cov_enu_m2});
+        epochs.push_back(epoch);
         for (const auto& pr : ref.pseudoranges) {
-            pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, ref.rx_cov_enu_m2 * n,
-                               hal::seconds_of(pr.t_rx_ns - hal::to_ns(in.t0_utc)), pr.p_rel_m,
-                               pr.timing_var_m2});
+            const double near_s = std::abs(hal::seconds_of(pr.t_rx_ns - epoch));
+            pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, hal::seconds_of(pr.t_rx_ns - hal::to_ns(in.t0_utc)),
+                               pr.p_rel_m, pr.timing_var_m2 + wander_m2_per_s * near_s, k});
         }
     }
+    pb.clock_cov = clock_offsets_cov<N>(epochs, config.clock);
     if (in.prior) {
         const int k = (N == 5 && in.prior->three_d) ? 3 : 2;
         const Eigen::MatrixXd cov = in.prior->cov_m2.topLeftCorner(k, k);
@@ -201,9 +252,10 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
 }
 
 template <int N>
-void fill_solution(const Problem<N>& pb, const Eigen::Matrix<double, N, 1>& x, RobustLoss loss,
+void fill_solution(const Problem<N>& pb, const typename Problem<N>::Vec& x, RobustLoss loss,
                    const ApLocatorConfig& config, ApSolution& out) {
-    typename Problem<N>::Mat a;
+    using Mat = typename Problem<N>::Mat;
+    Mat a;
     typename Problem<N>::Vec g;
     pb.normal(x, loss, a, g);
     const auto ldlt = a.ldlt();
@@ -212,8 +264,8 @@ void fill_solution(const Problem<N>& pb, const Eigen::Matrix<double, N, 1>& x, R
         out.valid = false;
         return;
     }
-    const typename Problem<N>::Mat cov = ldlt.solve(Problem<N>::Mat::Identity());
-    out.ap_enu_m = ap_of<N>(x, pb.ap_up_m);
+    const Mat cov = ldlt.solve(Mat::Identity(a.rows(), a.cols()));
+    out.ap_enu_m = pb.ap_of(x);
     out.b0_m = x(N - 2);
     out.b1_mps = x(N - 1);
     constexpr int kP = Problem<N>::kPos;
@@ -228,7 +280,7 @@ void fill_solution(const Problem<N>& pb, const Eigen::Matrix<double, N, 1>& x, R
     for (const auto& r : pb.rows) {
         const double res = r.p_m - pb.predict(x, r);
         sum2 += res * res;
-        if (std::abs(res) > config.outlier_sigma * std::sqrt(pb.variance(x, r))) ++outliers;
+        if (std::abs(res) > config.outlier_sigma * std::sqrt(r.var_m2)) ++outliers;
     }
     out.residual_rms_m = pb.rows.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(pb.rows.size()));
     out.outlier_count = outliers;
@@ -239,10 +291,10 @@ void fill_solution(const Problem<N>& pb, const Eigen::Matrix<double, N, 1>& x, R
 
 template <int N>
 ApSolution solve_from(const Problem<N>& pb, const ApSolveInput& in, const ApLocatorConfig& config,
-                      double ap_up_m, const Eigen::Vector3d& start) {
-    Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
+                      const Eigen::Vector3d& start) {
+    typename Problem<N>::Vec x = Problem<N>::Vec::Zero(pb.size());
     for (int k = 0; k < Problem<N>::kPos; ++k) x(k) = start(k);
-    init_clock<N>(pb, ap_of<N>(x, ap_up_m), x, in.drift);
+    init_clock<N>(pb, pb.ap_of(x), x, in.drift);
     ApSolution out;
     bool converged = false;
     // The convex loss first; the redescending Cauchy loss only from its
@@ -259,34 +311,15 @@ ApSolution solve_from(const Problem<N>& pb, const ApSolveInput& in, const ApLoca
     return out;
 }
 
-// The references' centroid and main horizontal direction (unit), and their RMS
-// spread across it: a straight walk leaves the AP's side of the line ambiguous.
-struct Line {
-    Eigen::Vector2d centre;
-    Eigen::Vector2d dir;
-    double cross_spread_m;
-};
-Line reference_line(const std::vector<ApReference>& refs) {
-    Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    for (const auto& r : refs) c += r.rx_enu_m.head<2>();
-    c /= static_cast<double>(refs.size());
-    Eigen::Matrix2d s = Eigen::Matrix2d::Zero();
-    for (const auto& r : refs) {
-        const Eigen::Vector2d d = r.rx_enu_m.head<2>() - c;
-        s += d * d.transpose();
-    }
-    s /= static_cast<double>(refs.size());
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(s);
-    return {c, es.eigenvectors().col(1), std::sqrt(std::max(es.eigenvalues()(0), 0.0))};
-}
+using Line = ReferenceLine;
 
-// LM from several starts, the lowest robust cost wins: the warm start (or the
-// prior, or the centroid) and its mirror image across the references' line,
-// the other minimum a near-straight walk always has.
-template <int N>
-ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m) {
-    const Problem<N> pb = build_problem<N>(in, config, ap_up_m);
-    const Line line = reference_line(in.references);
+// Where LM starts: the warm start (or the prior, or the centroid) and its
+// mirror image across the references' main line, the other minimum a
+// near-straight walk always has. Until a solution has been decisive
+// (explore_starts), also points on both sides of the line at a near and a far
+// distance: the centroid lies on the walk, where the pseudorange surface has
+// spurious minima right beside the references.
+std::vector<Eigen::Vector3d> lm_starts(const ApSolveInput& in, const Line& line, double ap_up_m) {
     Eigen::Vector3d start(line.centre.x(), line.centre.y(), ap_up_m);
     start += Eigen::Vector3d(1.0, 1.0, 0.0);  // off the centroid: it may be a reference
     if (in.initial_ap_m) {
@@ -295,26 +328,53 @@ ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double
         start = in.prior->enu_m;
     }
     std::vector<Eigen::Vector3d> starts{start};
-    if (!in.prior) {
-        const Eigen::Vector2d d = start.head<2>() - line.centre;
-        const Eigen::Vector2d along = line.dir * line.dir.dot(d);
-        const Eigen::Vector2d mirrored = line.centre + along - (d - along);
-        starts.emplace_back(mirrored.x(), mirrored.y(), start.z());
-        if ((d - along).norm() < 1.0) {  // on the line: try both sides explicitly
-            const Eigen::Vector2d perp(-line.dir.y(), line.dir.x());
+    if (in.prior) return starts;
+    const Eigen::Vector2d d = start.head<2>() - line.centre;
+    const Eigen::Vector2d along = line.dir * line.dir.dot(d);
+    const Eigen::Vector2d mirrored = line.centre + along - (d - along);
+    starts.emplace_back(mirrored.x(), mirrored.y(), start.z());
+    if (in.explore_starts || (d - along).norm() < 1.0) {
+        const Eigen::Vector2d perp(-line.dir.y(), line.dir.x());
+        for (double dist : {15.0, 45.0}) {
             for (double side : {-1.0, 1.0}) {
-                const Eigen::Vector2d p = line.centre + side * 20.0 * perp;
+                const Eigen::Vector2d p = line.centre + side * dist * perp;
                 starts.emplace_back(p.x(), p.y(), start.z());
             }
         }
     }
-    ApSolution best;
+    return starts;
+}
+
+// LM from every start; the lowest robust cost wins.
+template <int N>
+ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m) {
+    const Problem<N> pb = build_problem<N>(in, config, ap_up_m);
+    std::vector<Eigen::Vector3d> positions;
+    for (const auto& r : in.references) positions.push_back(r.rx_enu_m);
+    const Line line = reference_line(positions);
+    const std::vector<Eigen::Vector3d> starts = lm_starts(in, line, ap_up_m);
+    std::vector<ApSolution> found;
     for (const auto& s0 : starts) {
-        ApSolution s = solve_from<N>(pb, in, config, ap_up_m, s0);
-        if (s.valid && (!best.valid || s.cost < best.cost)) best = std::move(s);
+        ApSolution s = solve_from<N>(pb, in, config, s0);
+        if (s.valid) found.push_back(std::move(s));
     }
-    best.cross_spread_m = line.cross_spread_m;
-    return best;
+    if (found.empty()) return {};
+    const auto best = std::min_element(found.begin(), found.end(),
+                                       [](const ApSolution& a, const ApSolution& b) { return a.cost < b.cost; });
+    ApSolution out = *best;
+    out.cross_spread_m = line.cross_spread_m;
+    // Another start that ended outside the winner's 99 % ellipse (χ²₂ 9.21) is
+    // a rival minimum, not the same valley: the gap between their costs says
+    // how decisively the data chose (a straight walk: its mirror image).
+    const Eigen::Matrix2d cov = out.cov_enu_m2.topLeftCorner<2, 2>();
+    const auto cov_ldlt = cov.ldlt();
+    for (const auto& s : found) {
+        const Eigen::Vector2d d = (s.ap_enu_m - out.ap_enu_m).head<2>();
+        if (d.norm() > 1.0 && d.dot(cov_ldlt.solve(d)) > 9.21) {
+            out.rival_cost_gap = std::min(out.rival_cost_gap, s.cost - out.cost);
+        }
+    }
+    return out;
 }
 
 bool wants_3d(const ApSolveInput& in, const ApLocatorConfig& config) {
@@ -380,7 +440,7 @@ double ApSolution::offset_rel_ns(hal::UtcTime t) const {
 ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
     const bool three_d = wants_3d(in, config);
     ApSolution out;
-    if (in.references.empty() || !solvable(in, three_d)) return out;
+    if (in.references.empty() || in.references.size() > kMaxApReferences || !solvable(in, three_d)) return out;
     double mean_up = 0.0;
     for (const auto& r : in.references) mean_up += r.rx_enu_m.z();
     mean_up /= static_cast<double>(in.references.size());
@@ -399,7 +459,12 @@ ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
 
 // ---- ApLocator ---------------------------------------------------------------
 
-ApLocator::ApLocator(ApLocatorConfig config) : config_(config) {}
+// A rival minimum this much costlier (χ² 50) is not coming back on a few more pseudoranges.
+constexpr double kDecisiveCostGap = 25.0;
+
+ApLocator::ApLocator(ApLocatorConfig config) : config_(config) {
+    config_.max_references = std::clamp<std::size_t>(config_.max_references, 1, kMaxApReferences);
+}
 
 void ApLocator::set_drift_prior(double b1_mps, double sigma_mps) {
     drift_prior_ = ApDriftPrior{b1_mps, sigma_mps};
@@ -536,20 +601,7 @@ bool ApLocator::replace_by_hdop(ApReference ref) {
         for (const auto& r : refs_) ap += r.rx_enu_m;
         ap /= static_cast<double>(refs_.size());
     }
-    std::vector<Eigen::Vector3d> pos = reference_positions();
-    const double current = waploc_hdop(pos, ap);
-    double best = current;
-    std::optional<std::size_t> best_i;
-    for (std::size_t i = 0; i < pos.size(); ++i) {
-        const Eigen::Vector3d keep = pos[i];
-        pos[i] = ref.rx_enu_m;
-        const double h = waploc_hdop(pos, ap);
-        pos[i] = keep;
-        if (h < best) {
-            best = h;
-            best_i = i;
-        }
-    }
+    const auto best_i = hdop_replacement(reference_positions(), ref.rx_enu_m, ap);
     if (!best_i) {
         ++counters_.references_declined;
         return false;
@@ -572,6 +624,8 @@ ApSolveInput ApLocator::window_input() const {
 void ApLocator::solve() {
     ApSolveInput in = window_input();
     if (solution_.valid) in.initial_ap_m = solution_.ap_enu_m;  // warm start
+    // Keep exploring other starts until a solution has beaten every rival clearly.
+    in.explore_starts = !solution_.valid || solution_.rival_cost_gap < kDecisiveCostGap;
     ++counters_.solves;
     ApSolution s = solve_ap(in, config_);
     if (!s.valid) {
@@ -593,21 +647,22 @@ void ApLocator::set_position_prior(const ApPositionPrior& prior) {
 }
 
 std::optional<double> ApLocator::position_bound_m(const Eigen::Vector3d& ap_true_enu_m) const {
-    if (refs_.empty()) return std::nullopt;
+    if (refs_.empty() || refs_.size() > kMaxApReferences) return std::nullopt;
     const ApSolveInput in = window_input();
     // The Fisher information at the truth: no robust down-weighting (the
     // bound is for the Gaussian model), the solver's variances and columns.
     const Problem<4> pb = build_problem<4>(in, config_, ap_true_enu_m.z());
-    Eigen::Vector4d x(ap_true_enu_m.x(), ap_true_enu_m.y(), solution_.b0_m, solution_.b1_mps);
-    Eigen::Matrix4d a;
-    Eigen::Vector4d g;
+    Problem<4>::Vec x = Problem<4>::Vec::Zero(pb.size());
+    x.head<4>() << ap_true_enu_m.x(), ap_true_enu_m.y(), solution_.b0_m, solution_.b1_mps;
+    Problem<4>::Mat a;
+    Problem<4>::Vec g;
     pb.normal(x, RobustLoss::None, a, g);
     const auto ldlt = a.ldlt();
     const auto d = ldlt.vectorD();
     if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) {
         return std::nullopt;
     }
-    const Eigen::Matrix4d cov = ldlt.solve(Eigen::Matrix4d::Identity());
+    const Problem<4>::Mat cov = ldlt.solve(Problem<4>::Mat::Identity(a.rows(), a.cols()));
     return std::sqrt(cov(0, 0) + cov(1, 1));
 }
 

@@ -11,10 +11,13 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "engine/locate_common.hpp"
+#include "engine/sync.hpp"
 #include "hal/time.hpp"
 
 namespace seampos::engine {
@@ -36,14 +39,17 @@ struct ApObservation {
     Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();
 };
 
-enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
 enum class ReferencePolicy : std::uint8_t {
     KeepFirst,      // the first max_references positions, later ones ignored (thesis Tests 1-2)
     ReplaceByHdop,  // dynamic replacement: a new position replaces one only if HDOP improves
 };
 
+// At most this many reference positions per window (the solver's state has an
+// offset per reference; fixed-capacity Eigen types).
+inline constexpr std::size_t kMaxApReferences = 32;
+
 struct ApLocatorConfig {
-    std::size_t max_references = 8;
+    std::size_t max_references = 8;      // clamped to [1, kMaxApReferences]
     ReferencePolicy policy = ReferencePolicy::ReplaceByHdop;
     std::size_t max_pseudoranges_per_reference = 16;  // the latest ones are kept
     double merge_radius_m = 0.5;         // same device within this: the same reference position
@@ -56,9 +62,12 @@ struct ApLocatorConfig {
     double min_vertical_spread_m = 3.0;  // reference heights must span this for 3D
     double assumed_up_m = 0.0;           // 2D: AP height relative to the references' mean height
     double assumed_up_sigma_m = 3.0;     // its 1σ, reported in cov_enu_m2
+    // The AP oscillator: each reference gets an offset state whose prior is this
+    // clock's wander between the references' epochs (plus the fix's error along
+    // the line of sight); a zero ClockNoise is the straight-line clock.
+    ClockNoise clock = kApClockNoise;
     RobustLoss loss = RobustLoss::Cauchy;
-    double huber_k = 1.345;              // in σ (95% efficiency under Gaussian noise)
-    double cauchy_c = 2.3849;            // in σ (95% efficiency under Gaussian noise)
+    RobustTuning robust;                 // Huber k, Cauchy c (in σ)
     double outlier_sigma = 3.0;          // |residual| above this many σ at the solution: outlier
     int max_iterations = 50;
     double tolerance_m = 1e-4;           // step size at convergence
@@ -86,6 +95,10 @@ struct ApSolution {
     bool used_prior = false;             // a previous window's position entered as a prior
     double cost = 0.0;                   // final robust cost (Σρ(r/σ) + prior term)
     double cross_spread_m = 0.0;         // RMS spread of the references across their main line
+    // Cost of the best rival minimum (another start that converged outside the 99 % ellipse,
+    // e.g. the mirror image across a straight walk) minus this one's; +inf
+    // when every start found this solution. Small: the data cannot tell them apart.
+    double rival_cost_gap = std::numeric_limits<double>::infinity();
 
     // UTC − AP clock at t in ns (whole + fraction), from the fitted clock model.
     double offset_rel_ns(hal::UtcTime t) const;  // relative to bias_anchor_ns
@@ -152,6 +165,7 @@ struct ApSolveInput {
     std::optional<ApPositionPrior> prior;
     std::optional<ApDriftPrior> drift;
     std::optional<Eigen::Vector3d> initial_ap_m;  // else the references' centroid
+    bool explore_starts = true;             // LM also from both sides of the walk, near and far
 };
 
 // One robust LM solve of a window (what ApLocator runs on every change).

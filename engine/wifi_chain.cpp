@@ -54,6 +54,7 @@ WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base) {
     // clock window, carrying the position as a prior (docs/waploc.md).
     const bool resync = test >= 3;
     base.track_after_lock = false;
+    base.ftm.enabled = false;  // Table 4-1 is beacon TOA only
     base.locator.clock_window_s = resync ? 10.0 : 0.0;
     base.sync.resync_interval_s = resync ? 10.0 : 0.0;
     return base;

@@ -18,6 +18,7 @@
 
 #include "engine/ap_tracker.hpp"
 #include "engine/fix.hpp"
+#include "engine/ftm_locator.hpp"
 #include "engine/frame.hpp"
 #include "engine/peer.hpp"
 #include "engine/sync.hpp"
@@ -38,6 +39,16 @@ enum class RxTimestampClock : std::uint8_t {
 };
 const char* to_string(RxTimestampClock c);
 
+// ---- FTM (802.11mc ranges; engine/wifi_chain_ftm.cpp, docs/wifi-ftm-engine.md) ----
+struct WifiFtmConfig {
+    bool enabled = true;
+    FtmLocatorConfig locator;
+    double max_range_sigma_m = 5.0;           // a reported spread above this is rejected
+    double max_range_m = 500.0;               // and so is a range beyond this (or below -5 m)
+    std::size_t min_position_aps = 3;         // 4 when a common device bias must be estimated
+};
+// ---- end FTM ----
+
 struct WifiChainConfig {
     bool enabled = true;
     ApClockSyncConfig sync;
@@ -48,7 +59,14 @@ struct WifiChainConfig {
     double max_locating_sigma_ns = 1000.0;    // coarser timing syncs clocks but locates nothing
     double max_reference_sigma_m = 10.0;      // fixes with a larger horizontal 1σ are no reference
     double max_fix_gap_s = 1.5;               // beacons between fixes further apart are dropped
-    double max_located_sigma_m = 50.0;        // a solution counts as a location below this 1σ
+    double max_located_sigma_m = 50.0;        // a solution counts as a location below this 1σ ...
+    // ... and when no rival minimum (the mirror image across a straight walk)
+    // comes within this much robust cost (≈ half a χ² of 9: a 3σ decision).
+    double min_rival_cost_gap = 4.5;
+    // ... and references this far (RMS) off their main line, unless a prior
+    // placed the AP: on a straight walk the linearised σ beside the track is
+    // not to be trusted (spurious minima on both sides).
+    double min_located_cross_spread_m = 5.0;
     double max_ap_sigma_m = 15.0;             // APs used for positioning: horizontal 1σ below this
     std::size_t min_position_aps = 3;
     double position_interval_s = 1.0;         // one WiFi fix per this much UTC time
@@ -65,12 +83,20 @@ struct WifiChainConfig {
     std::size_t lock_min_pseudoranges = 20;   // ... its size ...
     std::size_t lock_min_references = 5;      // ... (at most the locator's maximum) ...
     double lock_min_cross_spread_m = 5.0;     // ... and references well off one line (no mirror)
+    WifiFtmConfig ftm;                        // FTM ranges (docs/wifi-ftm-engine.md)
 };
+
+// Whether a TOA solution counts as a location (AP map, socket, eval): valid,
+// finite HDOP, σ_h ≤ max_located_sigma_m, and no close rival minimum.
+bool counts_as_located(const ApSolution& solution, const WifiChainConfig& config);
 
 // Thesis §4.5 Table 4-1 tests (1: 3 positions kept; 2: 7 positions, dynamic
 // replacement; 3, 4: as 1, 2 with the AP re-synchronised every 10 s), applied
 // on top of `base`. Throws std::invalid_argument for other numbers.
 WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base = {});
+
+// Which estimate ApRecord::location holds (FTM: docs/wifi-ftm-engine.md).
+enum class ApLocationSource : std::uint8_t { BeaconToa, Ftm };
 
 // One AP as the engine knows it (the daemon maps it onto its ApMapEntry).
 struct ApRecord {
@@ -85,6 +111,10 @@ struct ApRecord {
     std::vector<std::string> devices;         // ids whose observations contributed, sorted
     bool loaded = false;                      // came from a stored map (load_ap), not yet re-solved
     std::uint64_t revision = 0;               // the chain's revision when this record last changed
+    // FTM: the FTM locator's latest solution; location_source says whether
+    // `location` holds beacon TOA (waploc, or a stored entry) or the FTM position.
+    std::optional<FtmApSolution> ftm;
+    ApLocationSource location_source = ApLocationSource::BeaconToa;
 };
 
 // An AP from a stored map: WGS84, so it does not depend on the local frame of
@@ -118,6 +148,18 @@ struct WifiCounters {
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
 };
 
+// ---- FTM counters ----
+struct FtmCounters {
+    std::uint64_t ranges_used = 0;            // accepted (mapped to UTC, plausible)
+    std::uint64_t rejected = 0;               // no clock mapping, or implausible range / spread
+    std::uint64_t paired = 0;                 // given to an AP's FTM locator at a GNSS position
+    std::uint64_t unpaired = 0;               // no good GNSS fixes around it: positioning only
+    std::uint64_t outliers = 0;               // outlier_count summed over the published solutions
+    std::uint64_t aps_located = 0;            // records whose location came to be the FTM one
+    std::uint64_t position_attempts = 0;
+    std::uint64_t positions = 0;              // WiFi fixes from FTM ranges
+};
+
 // What a beacon gives back to the engine.
 struct WifiOutput {
     std::optional<Fix> fix;                          // a WiFi position candidate
@@ -134,7 +176,9 @@ public:
     // become pseudoranges at the interpolated positions. Returns them for the
     // peer link (empty unless share_observations).
     std::vector<PeerApObservation> on_gnss_fix(const Fix& fix, const LocalFrame& frame);
-    void on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping);
+    // An FTM range (engine/wifi_chain_ftm.cpp): paired with the device's
+    // position at its next GNSS fix; may give a WiFi fix from FTM ranges.
+    WifiOutput on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping);
     // A peer's pseudorange (its position in WGS84, converted with `frame`).
     void on_peer_observation(const std::string& sender, const PeerApObservation& obs,
                              const LocalFrame& frame);
@@ -152,6 +196,9 @@ public:
     const ApTracker* tracker(const hal::MacAddress& bssid) const;
     const WifiCounters& counters() const { return counters_; }
     const WifiChainConfig& config() const { return config_; }
+    // ---- FTM ----
+    const FtmLocator* ftm_locator(const hal::MacAddress& bssid) const;
+    const FtmCounters& ftm_counters() const { return ftm_counters_; }
 
 private:
     // A device's GNSS fix as a reference candidate.
@@ -198,6 +245,30 @@ private:
     bool tracking(const hal::MacAddress& bssid) const;
     void apply_loads(const LocalFrame& frame);
     void touch(ApRecord& record) { record.revision = ++revision_; }
+
+    // ---- FTM (engine/wifi_chain_ftm.cpp) ----
+    struct FtmRange {
+        hal::MacAddress bssid{};
+        hal::MonoTime t_mono;
+        std::int64_t t_utc_ns = 0;
+        double range_m = 0.0;
+        double var_m2 = 0.0;
+    };
+    struct FtmDeviceState {
+        std::deque<FtmRange> waiting;  // for the next GNSS fix
+        std::deque<FtmRange> recent;   // the latest per AP, for positioning
+    };
+    void ftm_on_gnss_fix(const std::string& device, const LocalFrame& frame);
+    void ftm_pair(const std::string& device, const FtmRange& r, const TimedFix& before, const TimedFix& after);
+    void ftm_publish(const hal::MacAddress& bssid);
+    std::optional<Fix> ftm_position(const std::string& device, const FtmRange& latest);
+    std::vector<ApRangeInput> ftm_inputs(const std::string& device, const FtmDeviceState& st,
+                                         std::int64_t t_utc_ns, bool& with_bias) const;
+    std::map<hal::MacAddress, FtmLocator> ftm_locators_;
+    std::map<std::string, FtmDeviceState> ftm_devices_;
+    std::optional<LocalFrame> ftm_frame_;
+    FtmCounters ftm_counters_;
+    // ---- end FTM ----
 
     WifiChainConfig config_;
     WifiCounters counters_;

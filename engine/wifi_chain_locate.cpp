@@ -71,6 +71,12 @@ void WifiChain::locate(const hal::MacAddress& bssid, const ApObservation& obs) {
     touch(rec);
 }
 
+bool counts_as_located(const ApSolution& s, const WifiChainConfig& config) {
+    return s.valid && std::isfinite(s.hdop) && horizontal_sigma_m(s.cov_enu_m2) <= config.max_located_sigma_m &&
+           s.rival_cost_gap >= config.min_rival_cost_gap &&
+           (s.used_prior || s.cross_spread_m >= config.min_located_cross_spread_m);
+}
+
 void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, std::int64_t t_ns) {
     if (!config_.track_after_lock || tracking(bssid) || !s.valid || !s.converged) return;
     const double sigma = std::sqrt(std::max(s.cov_enu_m2(0, 0) + s.cov_enu_m2(1, 1), 0.0));
@@ -109,10 +115,10 @@ void WifiChain::solve_changed() {
         const ApSolution before = locator.solution();
         const ApSolution& after = locator.solve_pending();
         ApRecord& rec = records_[it->first];
-        // Singular reference geometry (HDOP +inf), or a σ of kilometres, is not
-        // a location yet: the record keeps its clock and its previous location.
-        if (after.valid && std::isfinite(after.hdop) &&
-            horizontal_sigma_m(after.cov_enu_m2) <= config_.max_located_sigma_m) {
+        // Singular reference geometry (HDOP +inf), a σ of kilometres, or a
+        // mirror image the data cannot rule out is not a location yet: the
+        // record keeps its clock and its previous location.
+        if (counts_as_located(after, config_)) {
             rec.location = after;
             rec.loaded = rec.loaded && after.pseudorange_count == 0;
             touch(rec);
@@ -163,6 +169,7 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
     dev.fixes.push_back(now);
     while (dev.fixes.size() > 2) dev.fixes.pop_front();
     solve_changed();
+    ftm_on_gnss_fix(fix.device, frame);  // FTM ranges of this interval (engine/wifi_chain_ftm.cpp)
     return shared;
 }
 
@@ -196,12 +203,6 @@ void WifiChain::on_peer_observation(const std::string& sender, const PeerApObser
         last_peer_solve_ns_ = t;
         solve_changed();
     }
-}
-
-void WifiChain::on_range(const hal::WifiRange& range, const std::optional<ClockMapping>&) {
-    ++counters_.ranges;
-    ApRecord& rec = records_[range.bssid];
-    rec.bssid = range.bssid;
 }
 
 void WifiChain::load_ap(const StoredAp& stored) { pending_loads_.push_back(stored); }

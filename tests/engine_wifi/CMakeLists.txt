@@ -4,6 +4,11 @@ add_executable(test_engine_wifi
     test_sync.cpp
     test_waploc.cpp
     test_wifi_position.cpp
-    test_wifi_chain.cpp)
+    test_wifi_chain.cpp
+    test_waploc_wander.cpp)
 target_link_libraries(test_engine_wifi PRIVATE seampos_engine seampos_test_support seampos_warnings)
 gtest_discover_tests(test_engine_wifi PROPERTIES LABELS unit)
+# engine/ftm_locator and WifiChain's FTM part (docs/wifi-ftm-engine.md).
+add_executable(test_engine_ftm test_ftm.cpp)
+target_link_libraries(test_engine_ftm PRIVATE seampos_engine seampos_test_support seampos_warnings)
+gtest_discover_tests(test_engine_ftm PROPERTIES LABELS unit)

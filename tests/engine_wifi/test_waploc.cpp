@@ -237,6 +237,7 @@ TEST(Waploc, ClockWindowsCarryThePositionAsPrior) {
     ApLocatorConfig cfg;
     cfg.clock_window_s = 10.0;
     cfg.max_references = 16;
+    cfg.clock = engine::ClockNoise{0.0, 0.0};  // this World's clock is a straight line
     ApLocator loc(cfg);
     // A square walk at 1 m/s around the AP with 1 Hz fixes and 10 beacons per fix.
     double t = 0.0;

@@ -194,7 +194,9 @@ TEST(WifiChain, PeerObservationsLocateWithoutOwnFixes) {
     WifiChain sharer;
     WifiChain listener;
     std::size_t shared = 0;
-    for (int k = 0; k < 1200; ++k) {
+    // Three sides of the square (240 s): after one side and half of the next,
+    // some APs' mirror images still cost too little to rule out.
+    for (int k = 0; k < 2400; ++k) {
         const double t = 0.1 * k;
         if (k % 10 == 0) {
             for (const auto& o : sharer.on_gnss_fix(w.fix(t), w.frame)) {

@@ -201,7 +201,7 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
         const auto it = ap_truth.find(upper(b.bssid));
         if (it == ap_truth.end()) continue;
         anchors.push_back(it->second);
-        sigma.push_back(beacon_range_sigma_m(scenario, b.freq_mhz));
+        sigma.push_back(b.ftm ? scenario.wifi.ftm_sigma_m : beacon_range_sigma_m(scenario, b.freq_mhz));
     }
     if (anchors.empty()) return std::nullopt;
     const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)

@@ -81,6 +81,7 @@ std::optional<int> thesis_test_of(const std::string& label);
 struct HeardBeacon {
     std::string bssid;             // bssid_text
     std::optional<int> freq_mhz;
+    bool ftm = false;              // an 802.11mc FTM range rather than a beacon TOA
 };
 
 // 1σ of one beacon's TOA as a range (m), from the recording's scenario:
@@ -92,10 +93,12 @@ struct HeardBeacon {
 // Not included: the AP clock-sync error and the AP position error (docs/eval.md).
 double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> freq_mhz);
 
-// CRLB (horizontal RMSE) of a fix from these beacons at the true device
-// position: one TOA row per beacon from the true AP position (aps.csv) with
-// beacon_range_sigma_m; with_bias adds a device clock-bias column. Beacons of
-// APs not in `ap_truth` carry nothing. Empty when unbounded.
+// CRLB (horizontal RMSE) of a fix from these beacons (and FTM ranges) at the
+// true device position: one TOA row per beacon from the true AP position
+// (aps.csv) with beacon_range_sigma_m, one per FTM range with the scenario's
+// ftm_sigma_m (its per-pair bias taken as known: a lower bound); with_bias
+// adds a device clock-bias column. APs not in `ap_truth` carry nothing.
+// Empty when unbounded.
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      const std::map<std::string, Eigen::Vector3d>& ap_truth,
                                      const Eigen::Vector3d& device_true_m, const sim::Scenario& scenario,

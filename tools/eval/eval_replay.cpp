@@ -133,9 +133,8 @@ void attach_sky(const hal::GnssSky& sky, Device& d, DeviceRun& run) {
     if (geometry) d.geometry = sky;
 }
 
-void note_beacon(const hal::WifiBeacon& b, Device& d) {
-    const std::int64_t t = hal::to_ns(b.t_rx);
-    d.beacons.push_back({t, {bssid_text(b.bssid), b.freq_mhz}});
+void note_heard(std::int64_t t, HeardBeacon heard, Device& d) {
+    d.beacons.push_back({t, std::move(heard)});
     while (!d.beacons.empty() && d.beacons.front().t_rx_ns <= t - d.window_ns) d.beacons.pop_front();
 }
 
@@ -152,7 +151,10 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
         ApSample s{run.id, second * hal::kNsPerSecond, bssid_text(bssid), rec.location.ap_enu_m, std::nullopt};
         const auto truth = options.ap_truth.find(s.bssid);
         const auto* locator = d.engine->wifi().locator(bssid);
-        if (truth != options.ap_truth.end() && locator != nullptr) {
+        const auto* ftm = d.engine->wifi().ftm_locator(bssid);  // FTM-located: the FTM bound
+        if (truth != options.ap_truth.end() && rec.location_source == engine::ApLocationSource::Ftm && ftm) {
+            s.bound_m = ftm->position_bound_m(truth->second);
+        } else if (truth != options.ap_truth.end() && locator != nullptr) {
             s.bound_m = locator->position_bound_m(truth->second);
         }
         run.ap_samples.push_back(std::move(s));
@@ -165,7 +167,11 @@ void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOp
     run.last_mono_ns = t;
     ++run.measurements;
     if (const auto* sky = std::get_if<hal::GnssSky>(&m)) attach_sky(*sky, d, run);
-    if (const auto* b = std::get_if<hal::WifiBeacon>(&m)) note_beacon(*b, d);
+    if (const auto* b = std::get_if<hal::WifiBeacon>(&m)) {
+        note_heard(hal::to_ns(b->t_rx), {bssid_text(b->bssid), b->freq_mhz, false}, d);
+    } else if (const auto* r = std::get_if<hal::WifiRange>(&m)) {
+        note_heard(hal::to_ns(r->t), {bssid_text(r->bssid), std::nullopt, true}, d);
+    }
     auto fix = d.engine->on_measurement(m);
     auto modules = d.engine->take_module_fixes();
     if (modules.empty() && fix) modules.push_back(*fix);

@@ -1,0 +1,45 @@
+// engine/locate_common: pieces the AP locators share (engine/waploc for beacon
+// pseudoranges, engine/ftm_locator for FTM ranges): the line-of-sight unit
+// vector, the robust losses of their IRLS solves, the references' main line
+// (a straight walk leaves the AP's side of it open) and HDOP-driven reference
+// replacement (thesis §4.4.2). Pure.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace seampos::engine {
+
+enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
+
+// Tuning of the robust losses, in σ of the normalised residual.
+struct RobustTuning {
+    double huber_k = 1.345;   // 95 % efficiency under Gaussian noise
+    double cauchy_c = 2.3849; // 95 % efficiency under Gaussian noise
+};
+
+// Unit vector from the AP to the receiver (∂‖rx − ap‖/∂ap = −los); zero when
+// they coincide, so Jacobians stay finite.
+Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx);
+
+// IRLS weight ψ(u)/u and loss ρ(u) of a normalised residual u = r/σ.
+double robust_weight(RobustLoss loss, double u, const RobustTuning& t);
+double robust_rho(RobustLoss loss, double u, const RobustTuning& t);
+
+// The horizontal positions' centroid, main direction (unit) and RMS spread
+// across that direction.
+struct ReferenceLine {
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    Eigen::Vector2d dir = Eigen::Vector2d::UnitX();
+    double cross_spread_m = 0.0;
+};
+ReferenceLine reference_line(const std::vector<Eigen::Vector3d>& positions_m);
+
+// Dynamic replacement: the index whose swap for `candidate` gives the lowest
+// HDOP seen from `ap`, only when that is lower than the current HDOP.
+std::optional<std::size_t> hdop_replacement(std::vector<Eigen::Vector3d> positions_m,
+                                            const Eigen::Vector3d& candidate_m, const Eigen::Vector3d& ap_m);
+
+}  // namespace seampos::engine

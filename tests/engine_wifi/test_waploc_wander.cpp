@@ -1,0 +1,144 @@
+// engine/waploc with a wandering AP clock: the per-reference offsets keep the
+// covariance honest where a straight-line clock is overconfident, and a
+// straight walk leaves a rival (mirror) minimum that the located rule sees.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "engine/sync.hpp"
+#include "engine/waploc.hpp"
+#include "engine/wifi_chain.hpp"
+
+namespace {
+
+using namespace seampos;
+using engine::ApLocator;
+using engine::ApLocatorConfig;
+using engine::ApObservation;
+
+constexpr std::int64_t kUtc0Ns = 1'428'912'000'000'000'000;
+constexpr std::int64_t kThetaNs = 1'427'000'000'987'654'321;
+constexpr double kC = engine::kSpeedOfLightMps;
+
+// An AP whose clock offset is a random walk in phase (white FM, h0) on top of
+// a constant rate: the thesis's Fig 3-16 oscillator, drawn per trial.
+struct WanderingAp {
+    Eigen::Vector3d ap{-20.0, 20.0, 3.0};
+    double rate_ppb = 6000.0;
+    double h0 = engine::kApClockNoise.h0;
+    double sigma_t_ns = 6.0;
+    double fix_sigma_m = 1.0;
+    std::mt19937_64 rng;
+    std::normal_distribution<double> n01{0.0, 1.0};
+    double wander_ns = 0.0;
+    double last_t_s = 0.0;
+
+    explicit WanderingAp(std::uint64_t seed) : rng(seed) {}
+
+    double step_clock(double t_s) {
+        const double dt = t_s - last_t_s;
+        if (dt > 0.0) wander_ns += std::sqrt(h0 / 2.0 * dt) * 1e9 * n01(rng);
+        last_t_s = t_s;
+        return rate_ppb * t_s + wander_ns;
+    }
+    // One fix at `rx` at t_s and `n` beacons 0.1 s apart around it, one fix error shared.
+    std::vector<ApObservation> fix(const Eigen::Vector3d& rx, double t_s, int n) {
+        const Eigen::Vector3d err = fix_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), 0.0);
+        const std::int64_t epoch = kUtc0Ns + std::llround(t_s * 1e9);
+        std::vector<ApObservation> out;
+        for (int k = 0; k < n; ++k) {
+            const double t = t_s + 0.1 * (k - n / 2);
+            const std::int64_t t_ns = kUtc0Ns + std::llround(t * 1e9);
+            const double prop_ns = (rx - ap).norm() / kC * 1e9;
+            ApObservation o;
+            o.device = "sp1";
+            o.t_tx_ap_ns = t_ns - kThetaNs - std::llround(step_clock(t));
+            o.t_rx_utc = hal::utc_from_ns(t_ns + std::llround(prop_ns + sigma_t_ns * n01(rng)));
+            o.t_rx_sigma_ns = sigma_t_ns;
+            o.tx_sigma_ns = 0.0;
+            o.rx_enu_m = rx + err;
+            o.rx_cov_enu_m2 = Eigen::Matrix3d::Identity() * fix_sigma_m * fix_sigma_m;
+            o.reference_utc_ns = epoch;
+            out.push_back(o);
+        }
+        return out;
+    }
+};
+
+// A walk at 1 m/s round the 80 m square the AP stands in, a reference every
+// 8 s (30 references over 240 s, so the clock wanders ~10 m between the first and last).
+Eigen::Vector3d on_square(double t_s) {
+    const double s = std::fmod(t_s, 320.0);
+    const int side = static_cast<int>(s / 80.0);
+    const double f = s - side * 80.0;
+    const Eigen::Vector3d corners[4] = {{-40, -40, 1.5}, {40, -40, 1.5}, {40, 40, 1.5}, {-40, 40, 1.5}};
+    return corners[side] + (corners[(side + 1) % 4] - corners[side]) * (f / 80.0);
+}
+
+engine::ApSolution solve_square_walk(std::uint64_t seed, const engine::ClockNoise& model) {
+    WanderingAp w(seed);
+    ApLocatorConfig cfg;
+    cfg.clock = model;
+    cfg.max_references = 30;
+    ApLocator loc(cfg);
+    for (double t = 0.0; t < 240.0; t += 8.0) {
+        for (const auto& o : w.fix(on_square(t), t, 10)) loc.add_deferred(o);
+    }
+    return loc.solve_pending();
+}
+
+double nees_2d(const engine::ApSolution& s, const Eigen::Vector3d& truth) {
+    const Eigen::Vector2d e = (s.ap_enu_m - truth).head<2>();
+    return e.dot(s.cov_enu_m2.topLeftCorner<2, 2>().ldlt().solve(e));
+}
+
+TEST(WaplocWander, OffsetStatesKeepTheCovarianceHonestWhereALineIsOverconfident) {
+    const Eigen::Vector3d truth = WanderingAp(0).ap;
+    double nees_wander = 0.0;
+    double nees_line = 0.0;
+    constexpr int kTrials = 60;
+    for (int i = 0; i < kTrials; ++i) {
+        const auto a = solve_square_walk(1000 + static_cast<std::uint64_t>(i), engine::kApClockNoise);
+        const auto b = solve_square_walk(1000 + static_cast<std::uint64_t>(i), engine::ClockNoise{0.0, 0.0});
+        ASSERT_TRUE(a.valid && b.valid) << i;
+        nees_wander += nees_2d(a, truth);
+        nees_line += nees_2d(b, truth);
+    }
+    nees_wander /= kTrials;
+    nees_line /= kTrials;
+    // Two degrees of freedom: a consistent estimator averages 2 (60 trials: ±0.5 at 2σ).
+    EXPECT_GT(nees_wander, 1.2);
+    EXPECT_LT(nees_wander, 3.2);
+    // The straight-line clock treats seven minutes of wander as exact.
+    EXPECT_GT(nees_line, 2.0 * nees_wander);
+}
+
+TEST(WaplocWander, StraightWalkLeavesARivalMinimumThatBlocksLocation) {
+    WanderingAp w(7);
+    ApLocator loc;
+    // The first side only (80 s straight, the AP 20 m off it): its mirror image fits as well.
+    for (double t = 0.0; t < 80.0; t += 4.0) {
+        for (const auto& o : w.fix(on_square(t), t, 10)) loc.add_deferred(o);
+    }
+    const engine::ApSolution straight = loc.solve_pending();
+    ASSERT_TRUE(straight.valid);
+    EXPECT_LT(straight.cross_spread_m, 1.0);
+    const engine::WifiChainConfig chain;
+    EXPECT_FALSE(engine::counts_as_located(straight, chain))
+        << "gap " << straight.rival_cost_gap << " at " << straight.ap_enu_m.transpose();
+    // The rest of the square resolves the side.
+    for (double t = 80.0; t < 320.0; t += 4.0) {
+        for (const auto& o : w.fix(on_square(t), t, 10)) loc.add_deferred(o);
+    }
+    const engine::ApSolution turned = loc.solve_pending();
+    ASSERT_TRUE(turned.valid);
+    EXPECT_TRUE(engine::counts_as_located(turned, chain))
+        << "gap " << turned.rival_cost_gap << " spread " << turned.cross_spread_m;
+    EXPECT_LT((turned.ap_enu_m - w.ap).head<2>().norm(),
+              4.0 * std::sqrt(turned.cov_enu_m2(0, 0) + turned.cov_enu_m2(1, 1)));
+}
+
+}  // namespace
