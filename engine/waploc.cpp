@@ -485,7 +485,7 @@ std::vector<Eigen::Vector3d> ApLocator::reference_positions() const {
 bool ApLocator::window_solution_good() const {
     if (!solution_.valid || !solution_.converged || hal::to_ns(solution_.t0_utc) != t0_ns_) return false;
     if (prior_) return true;
-    return solution_.hdop <= config_.max_prior_hdop &&
+    return solution_.hdop <= config_.max_prior_hdop && solution_.rival_cost_gap >= config_.min_prior_rival_gap &&
            solution_.cross_spread_m >= config_.min_cross_spread_m;
 }
 

@@ -56,6 +56,7 @@ struct ApLocatorConfig {
     double min_reference_spacing_m = 0.0;  // closer (but beyond merge) to a reference: dropped
     double clock_window_s = 0.0;         // > 0: a fresh clock model every this many s (Tests 3-4: 10)
     double max_prior_hdop = 4.0;         // a window closes only with a solution this good
+    double min_prior_rival_gap = 4.5;    // ... whose rival minima (the mirror) cost this much more
     double min_cross_spread_m = 2.0;     // (and, without a prior, references this far off their line)...
     double max_window_factor = 3.0;      // ...or once it is this many clock_window_s long
     bool allow_3d = false;               // solve the AP height too when the geometry allows

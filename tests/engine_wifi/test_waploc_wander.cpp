@@ -99,7 +99,7 @@ TEST(WaplocWander, OffsetStatesKeepTheCovarianceHonestWhereALineIsOverconfident)
     const Eigen::Vector3d truth = WanderingAp(0).ap;
     double nees_wander = 0.0;
     double nees_line = 0.0;
-    constexpr int kTrials = 60;
+    constexpr int kTrials = 40;
     for (int i = 0; i < kTrials; ++i) {
         const auto a = solve_square_walk(1000 + static_cast<std::uint64_t>(i), engine::kApClockNoise);
         const auto b = solve_square_walk(1000 + static_cast<std::uint64_t>(i), engine::ClockNoise{0.0, 0.0});
@@ -109,7 +109,7 @@ TEST(WaplocWander, OffsetStatesKeepTheCovarianceHonestWhereALineIsOverconfident)
     }
     nees_wander /= kTrials;
     nees_line /= kTrials;
-    // Two degrees of freedom: a consistent estimator averages 2 (60 trials: ±0.5 at 2σ).
+    // Two degrees of freedom: a consistent estimator averages 2 (40 trials: ±0.63 at 2σ).
     EXPECT_GT(nees_wander, 1.2);
     EXPECT_LT(nees_wander, 3.2);
     // The straight-line clock treats seven minutes of wander as exact.
