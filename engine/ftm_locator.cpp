@@ -294,16 +294,10 @@ bool FtmLocator::offer(FtmReference ref) {
 // Dynamic replacement (as waploc's ReplaceByHdop, thesis §4.4.2): the swap
 // giving the lowest HDOP, only if it is lower than the current HDOP.
 bool FtmLocator::replace_by_hdop(FtmReference ref) {
-    Eigen::Vector3d ap = Eigen::Vector3d::Zero();
-    if (solution_.valid) {
-        ap = solution_.ap_enu_m;
-    } else {
-        for (const auto& r : refs_) ap += r.rx_enu_m;
-        ap /= static_cast<double>(refs_.size());
-    }
     std::vector<Eigen::Vector3d> pos;
     for (const auto& r : refs_) pos.push_back(r.rx_enu_m);
-    const auto best_i = hdop_replacement(std::move(pos), ref.rx_enu_m, ap);
+    const auto best_i = hdop_replacement(std::move(pos), ref.rx_enu_m,
+                                         solution_.valid ? std::optional(solution_.ap_enu_m) : std::nullopt);
     if (!best_i) {
         ++counters_.references_declined;
         return false;

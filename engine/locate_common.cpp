@@ -54,7 +54,16 @@ ReferenceLine reference_line(const std::vector<Eigen::Vector3d>& positions_m) {
 }
 
 std::optional<std::size_t> hdop_replacement(std::vector<Eigen::Vector3d> positions_m,
-                                            const Eigen::Vector3d& candidate_m, const Eigen::Vector3d& ap_m) {
+                                            const Eigen::Vector3d& candidate_m,
+                                            const std::optional<Eigen::Vector3d>& ap_guess_m) {
+    if (positions_m.empty()) return std::nullopt;
+    Eigen::Vector3d ap_m = Eigen::Vector3d::Zero();
+    if (ap_guess_m) {
+        ap_m = *ap_guess_m;
+    } else {
+        for (const auto& p : positions_m) ap_m += p;
+        ap_m /= static_cast<double>(positions_m.size());
+    }
     double best = waploc_hdop(positions_m, ap_m);
     std::optional<std::size_t> best_i;
     for (std::size_t i = 0; i < positions_m.size(); ++i) {

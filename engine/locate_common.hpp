@@ -38,8 +38,10 @@ struct ReferenceLine {
 ReferenceLine reference_line(const std::vector<Eigen::Vector3d>& positions_m);
 
 // Dynamic replacement: the index whose swap for `candidate` gives the lowest
-// HDOP seen from `ap`, only when that is lower than the current HDOP.
+// HDOP seen from `ap` (without a solution yet: from the positions' centroid),
+// only when that is lower than the current HDOP.
 std::optional<std::size_t> hdop_replacement(std::vector<Eigen::Vector3d> positions_m,
-                                            const Eigen::Vector3d& candidate_m, const Eigen::Vector3d& ap_m);
+                                            const Eigen::Vector3d& candidate_m,
+                                            const std::optional<Eigen::Vector3d>& ap_m);
 
 }  // namespace seampos::engine

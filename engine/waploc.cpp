@@ -594,14 +594,8 @@ bool ApLocator::keep_first_declines(const ApReference& ref) const {
 }
 
 bool ApLocator::replace_by_hdop(ApReference ref) {
-    Eigen::Vector3d ap = Eigen::Vector3d::Zero();
-    if (solution_.valid) {
-        ap = solution_.ap_enu_m;
-    } else {
-        for (const auto& r : refs_) ap += r.rx_enu_m;
-        ap /= static_cast<double>(refs_.size());
-    }
-    const auto best_i = hdop_replacement(reference_positions(), ref.rx_enu_m, ap);
+    const auto best_i = hdop_replacement(reference_positions(), ref.rx_enu_m,
+                                         solution_.valid ? std::optional(solution_.ap_enu_m) : std::nullopt);
     if (!best_i) {
         ++counters_.references_declined;
         return false;

@@ -234,19 +234,8 @@ std::optional<Fix> WifiChain::ftm_position(const std::string& device, const FtmR
     if (beacon && sigma_h(beacon->cov_enu_m2) < sigma_h(s.cov_enu_m2)) return beacon;
     ++ftm_counters_.positions;
     ++counters_.positions;
-    Fix fix;
-    fix.device = device;
-    fix.t_mono = latest.t_mono;
-    fix.t_utc = hal::utc_from_ns(t);
-    fix.mode = hal::FixMode::Fix2D;
-    fix.source = FixSource::Wifi;
-    const Geodetic g = ftm_frame_->to_geodetic(s.enu_m);
-    fix.lat_deg = g.lat_deg;
-    fix.lon_deg = g.lon_deg;
-    fix.enu_m = s.enu_m;
-    fix.cov_enu_m2 = s.cov_enu_m2;
     dev.last_en_m = s.enu_m.head<2>();
-    return fix;
+    return wifi_fix_of(s, device, latest.t_mono, t, *ftm_frame_);
 }
 
 }  // namespace seampos::engine

@@ -253,19 +253,8 @@ std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceStat
     const WifiPositionSolution s = locate_device(ranges, pc, dev.last_en_m);
     if (!s.valid || !s.enu_m.allFinite()) return std::nullopt;
     ++counters_.positions;
-    Fix fix;
-    fix.device = device;
-    fix.t_mono = t_mono;
-    fix.t_utc = hal::utc_from_ns(t_utc_ns);
-    fix.mode = hal::FixMode::Fix2D;
-    fix.source = FixSource::Wifi;
-    const Geodetic g = frame.to_geodetic(s.enu_m);
-    fix.lat_deg = g.lat_deg;
-    fix.lon_deg = g.lon_deg;
-    fix.enu_m = s.enu_m;
-    fix.cov_enu_m2 = s.cov_enu_m2;
     dev.last_en_m = s.enu_m.head<2>();
-    return fix;
+    return wifi_fix_of(s, device, t_mono, t_utc_ns, frame);
 }
 
 std::vector<ApRecord> WifiChain::changed_since(std::uint64_t revision) const {

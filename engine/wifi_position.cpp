@@ -173,4 +173,20 @@ WifiPositionSolution locate_device(const std::vector<ApRangeInput>& ranges,
     return out;
 }
 
+Fix wifi_fix_of(const WifiPositionSolution& s, const std::string& device, hal::MonoTime t_mono,
+                std::int64_t t_utc_ns, const LocalFrame& frame) {
+    Fix fix;
+    fix.device = device;
+    fix.t_mono = t_mono;
+    fix.t_utc = hal::utc_from_ns(t_utc_ns);
+    fix.mode = hal::FixMode::Fix2D;
+    fix.source = FixSource::Wifi;
+    const Geodetic g = frame.to_geodetic(s.enu_m);
+    fix.lat_deg = g.lat_deg;
+    fix.lon_deg = g.lon_deg;
+    fix.enu_m = s.enu_m;
+    fix.cov_enu_m2 = s.cov_enu_m2;
+    return fix;
+}
+
 }  // namespace seampos::engine

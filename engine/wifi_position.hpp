@@ -9,6 +9,8 @@
 #include <optional>
 #include <vector>
 
+#include "engine/fix.hpp"
+#include "engine/frame.hpp"
 #include "engine/sync.hpp"
 #include "engine/waploc.hpp"
 
@@ -61,5 +63,9 @@ Eigen::RowVector3d jacobian(const Eigen::Vector3d& x, double up_m, const Eigen::
 WifiPositionSolution locate_device(const std::vector<ApRangeInput>& ranges,
                                    const WifiPositionConfig& config,
                                    const std::optional<Eigen::Vector2d>& initial_en_m = std::nullopt);
+
+// The WiFi fix a valid solution makes (source wifi, 2D, WGS84 through `frame`).
+Fix wifi_fix_of(const WifiPositionSolution& solution, const std::string& device, hal::MonoTime t_mono,
+                std::int64_t t_utc_ns, const LocalFrame& frame);
 
 }  // namespace seampos::engine
