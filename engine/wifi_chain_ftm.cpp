@@ -17,8 +17,6 @@ constexpr double kMinRangeVarM2 = 0.1 * 0.1;  // a reported spread of 0 is not c
 constexpr double kMinRangeM = -5.0;           // FTM may report slightly negative ranges
 constexpr double kDropOutS = 2.0;             // an AP unheard this long is not waited for
 
-double sigma_h(const Eigen::Matrix3d& cov) { return horizontal_sigma_m(cov); }
-
 // The FTM solution as an ApSolution: position and covariance; no clock
 // (b0, b1, t0 zero), no pseudoranges (pseudorange_count 0 marks it FTM).
 ApSolution as_ap_solution(const FtmApSolution& s) {
@@ -110,8 +108,8 @@ void WifiChain::ftm_on_gnss_fix(const std::string& device, const LocalFrame& fra
     const auto& fixes = dit->second.fixes;
     const TimedFix& now = fixes.back();
     const TimedFix* before = fixes.size() >= 2 ? &fixes.front() : nullptr;
-    const bool good = before != nullptr && sigma_h(now.cov_enu_m2) <= config_.max_reference_sigma_m &&
-                      sigma_h(before->cov_enu_m2) <= config_.max_reference_sigma_m &&
+    const bool good = before != nullptr && horizontal_sigma_m(now.cov_enu_m2) <= config_.max_reference_sigma_m &&
+                      horizontal_sigma_m(before->cov_enu_m2) <= config_.max_reference_sigma_m &&
                       hal::seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s;
     std::set<hal::MacAddress> changed;
     std::deque<FtmRange> later;
@@ -152,15 +150,15 @@ void WifiChain::ftm_publish(const hal::MacAddress& bssid) {
     const ApLocator* toa = locator(bssid);
     const bool toa_ok = toa != nullptr && toa->solution().pseudorange_count > 0 &&
                         counts_as_located(toa->solution(), config_);
-    double toa_sigma = toa_ok ? sigma_h(toa->solution().cov_enu_m2) : inf;
+    double toa_sigma = toa_ok ? horizontal_sigma_m(toa->solution().cov_enu_m2) : inf;
     if (rec.location_source == ApLocationSource::BeaconToa && rec.location.valid) {
-        toa_sigma = sigma_h(rec.location.cov_enu_m2);
+        toa_sigma = horizontal_sigma_m(rec.location.cov_enu_m2);
     }
     // The TOA rule's geometry floor holds for ranges too: beside a straight
     // walk the linearised σ is not to be trusted.
-    const bool ftm_ok = rec.ftm && rec.ftm->located && sigma_h(rec.ftm->cov_enu_m2) <= config_.max_located_sigma_m &&
+    const bool ftm_ok = rec.ftm && rec.ftm->located && horizontal_sigma_m(rec.ftm->cov_enu_m2) <= config_.max_located_sigma_m &&
                         rec.ftm->cross_spread_m >= config_.min_located_cross_spread_m;
-    const double ftm_sigma = ftm_ok ? sigma_h(rec.ftm->cov_enu_m2) : inf;
+    const double ftm_sigma = ftm_ok ? horizontal_sigma_m(rec.ftm->cov_enu_m2) : inf;
     if (ftm_ok && ftm_sigma < toa_sigma) {
         const ApSolution a = as_ap_solution(*rec.ftm);
         if (rec.location_source != ApLocationSource::Ftm || a.ap_enu_m != rec.location.ap_enu_m ||
@@ -231,7 +229,7 @@ std::optional<Fix> WifiChain::ftm_position(const std::string& device, const FtmR
     std::optional<Fix> beacon;
     if (!dev.recent.empty()) beacon = try_position(device, dev, *ftm_frame_, latest.t_mono, t);
     dev.last_position_utc_ns = t;
-    if (beacon && sigma_h(beacon->cov_enu_m2) < sigma_h(s.cov_enu_m2)) return beacon;
+    if (beacon && horizontal_sigma_m(beacon->cov_enu_m2) < horizontal_sigma_m(s.cov_enu_m2)) return beacon;
     ++ftm_counters_.positions;
     ++counters_.positions;
     dev.last_en_m = s.enu_m.head<2>();
