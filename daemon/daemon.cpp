@@ -78,6 +78,7 @@ std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::W
             {"position_attempts", w.position_attempts},
             {"positions", w.positions},
             {"locks", w.locks},
+            {"locations_withdrawn", w.locations_withdrawn},
             {"tracker_updates", w.tracker_updates},
             {"tracker_gated", w.tracker_gated},
             {"tracks_lost", w.tracks_lost}};

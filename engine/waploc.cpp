@@ -562,8 +562,13 @@ bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
 }
 
 // Dynamic replacement (thesis §4.4.2): with the set full, the new position
-// takes the place whose swap gives the lowest HDOP, only if that HDOP is
-// lower than the current one; so HDOP never increases.
+// takes the place whose swap gives the lowest "HDOP", only if that is lower
+// than the current one; so it never increases. The thesis's HDOP is geometry
+// alone. Once there is a solution, ours is the full model's position bound at
+// that solution (position_bound_m: the fixes' covariances, the timing, and the
+// clock's wander between the references' epochs, so a position long before the
+// others counts for less; geometric HDOP kept seven references from the first
+// side of a square walk for minutes). Before that, geometric HDOP.
 bool ApLocator::offer_reference(ApReference ref) {
     if (keep_first_declines(ref)) {
         ++counters_.references_declined;
@@ -594,8 +599,8 @@ bool ApLocator::keep_first_declines(const ApReference& ref) const {
 }
 
 bool ApLocator::replace_by_hdop(ApReference ref) {
-    const auto best_i = hdop_replacement(reference_positions(), ref.rx_enu_m,
-                                         solution_.valid ? std::optional(solution_.ap_enu_m) : std::nullopt);
+    const auto best_i =
+        solution_.valid ? bound_replacement(ref) : hdop_replacement(reference_positions(), ref.rx_enu_m, std::nullopt);
     if (!best_i) {
         ++counters_.references_declined;
         return false;
@@ -603,6 +608,25 @@ bool ApLocator::replace_by_hdop(ApReference ref) {
     refs_[*best_i] = std::move(ref);
     ++counters_.references_replaced;
     return true;
+}
+
+// The reference whose swap for `ref` lowers the position bound at the current
+// solution the most; nullopt when no swap lowers it.
+std::optional<std::size_t> ApLocator::bound_replacement(ApReference& ref) {
+    const auto current = position_bound_m(solution_.ap_enu_m);
+    double best = current ? *current : std::numeric_limits<double>::infinity();
+    std::size_t best_i = refs_.size();
+    for (std::size_t i = 0; i < refs_.size(); ++i) {
+        std::swap(refs_[i], ref);  // try the swap in place; swapped back below
+        const auto bound = position_bound_m(solution_.ap_enu_m);
+        std::swap(refs_[i], ref);
+        if (bound && *bound < best) {
+            best = *bound;
+            best_i = i;
+        }
+    }
+    if (best_i == refs_.size()) return std::nullopt;
+    return best_i;
 }
 
 ApSolveInput ApLocator::window_input() const {

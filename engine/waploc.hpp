@@ -211,6 +211,7 @@ private:
     bool offer_reference(ApReference ref);
     bool keep_first_declines(const ApReference& ref) const;
     bool replace_by_hdop(ApReference ref);
+    std::optional<std::size_t> bound_replacement(ApReference& ref);
     void solve();
     ApSolveInput window_input() const;
 

@@ -59,7 +59,7 @@ struct WifiChainConfig {
     double max_locating_sigma_ns = 1000.0;    // coarser timing syncs clocks but locates nothing
     double max_reference_sigma_m = 10.0;      // fixes with a larger horizontal 1σ are no reference
     double max_fix_gap_s = 1.5;               // beacons between fixes further apart are dropped
-    double max_located_sigma_m = 50.0;        // a solution counts as a location below this 1σ ...
+    double max_located_sigma_m = 15.0;        // a solution counts as a location below this 1σ (as max_ap_sigma_m) ...
     // ... and when no rival minimum (the mirror image across a straight walk)
     // comes within this much robust cost (≈ half a χ² of 9: a 3σ decision).
     double min_rival_cost_gap = 4.5;
@@ -89,6 +89,11 @@ struct WifiChainConfig {
 // Whether a TOA solution counts as a location (AP map, socket, eval): valid,
 // finite HDOP, σ_h ≤ max_located_sigma_m, and no close rival minimum.
 bool counts_as_located(const ApSolution& solution, const WifiChainConfig& config);
+
+// Whether the locator's latest solution has left the location a record holds:
+// outside the 99 % ellipse (χ²₂ 9.21) of their summed covariances. The record
+// then drops that location (WifiChainCounters::locations_withdrawn).
+bool location_contradicted(const ApSolution& latest, const ApSolution& located);
 
 // Thesis §4.5 Table 4-1 tests (1: 3 positions kept; 2: 7 positions, dynamic
 // replacement; 3, 4: as 1, 2 with the AP re-synchronised every 10 s), applied
@@ -143,6 +148,7 @@ struct WifiCounters {
     std::uint64_t position_attempts = 0;
     std::uint64_t positions = 0;              // WiFi fixes made
     std::uint64_t locks = 0;                  // batch solutions handed to the tracker
+    std::uint64_t locations_withdrawn = 0;    // a record's location the locator moved away from
     std::uint64_t tracker_updates = 0;
     std::uint64_t tracker_gated = 0;
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving

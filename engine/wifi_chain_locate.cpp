@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 #include "engine/wifi_chain.hpp"
 
 namespace seampos::engine {
@@ -13,6 +15,7 @@ namespace {
 // range unknown also holds (docs/sync.md), as a 1σ on the drift prior.
 constexpr double kWalkingRadialSpeedMps = 2.0;
 constexpr double kPeerSolveSpacingS = 1.0;  // peers' data alone solves at most this often
+constexpr double kChi2TwoDof99 = 9.21;
 
 void add_device(std::vector<std::string>& devices, const std::string& id) {
     const auto it = std::lower_bound(devices.begin(), devices.end(), id);
@@ -77,6 +80,16 @@ bool counts_as_located(const ApSolution& s, const WifiChainConfig& config) {
            (s.used_prior || s.cross_spread_m >= config.min_located_cross_spread_m);
 }
 
+bool location_contradicted(const ApSolution& latest, const ApSolution& located) {
+    if (!latest.valid || !located.valid) return false;
+    const Eigen::Vector2d d = (latest.ap_enu_m - located.ap_enu_m).head<2>();
+    const Eigen::Matrix2d cov = latest.cov_enu_m2.topLeftCorner<2, 2>() + located.cov_enu_m2.topLeftCorner<2, 2>();
+    if (!cov.allFinite()) return false;
+    const auto ldlt = cov.ldlt();
+    if (ldlt.info() != Eigen::Success) return false;
+    return d.dot(ldlt.solve(d)) > kChi2TwoDof99;
+}
+
 void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, std::int64_t t_ns) {
     if (!config_.track_after_lock || tracking(bssid) || !s.valid || !s.converged) return;
     const double sigma = std::sqrt(std::max(s.cov_enu_m2(0, 0) + s.cov_enu_m2(1, 1), 0.0));
@@ -100,7 +113,9 @@ void WifiChain::apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locat
     if (!state || state->updates_since_start < 2) return;
     const double b1 = state->rate_ppb * 1e-9 * kSpeedOfLightMps;
     double sigma = state->rate_sigma_ppb() * 1e-9 * kSpeedOfLightMps;
-    if (state->includes_propagation) sigma = std::hypot(sigma, kWalkingRadialSpeedMps);
+    const auto rec = records_.find(bssid);
+    const bool independent_range = !state->includes_propagation && rec != records_.end() && rec->second.loaded;
+    if (!independent_range) sigma = std::hypot(sigma, kWalkingRadialSpeedMps);
     locator.set_drift_prior(b1, sigma);
 }
 
@@ -117,12 +132,19 @@ void WifiChain::solve_changed() {
         ApRecord& rec = records_[it->first];
         // Singular reference geometry (HDOP +inf), a σ of kilometres, or a
         // mirror image the data cannot rule out is not a location yet: the
-        // record keeps its clock and its previous location.
+        // record keeps its clock and its previous location, as long as the
+        // locator still agrees with it: beside a short walk a minimum right
+        // next to the references has a small, meaningless σ, and more data
+        // moves the locator elsewhere. (A stored entry is the locator's prior.)
         if (counts_as_located(after, config_)) {
             rec.location = after;
             rec.loaded = rec.loaded && after.pseudorange_count == 0;
             touch(rec);
             maybe_lock(it->first, after, it->second);
+        } else if (!rec.loaded && location_contradicted(after, rec.location)) {
+            rec.location = ApSolution{};
+            ++counters_.locations_withdrawn;
+            touch(rec);
         } else if (before.valid != after.valid) {
             touch(rec);
         }

@@ -157,7 +157,10 @@ TEST(Waploc, HdopOnASquareMatchesHandComputation) {
     EXPECT_TRUE(std::isinf(engine::waploc_hdop({sq[0], sq[1]}, ap)));
 }
 
-TEST(Waploc, DynamicReplacementNeverIncreasesHdop) {
+// With a solution, replacement is by the full model's position bound at that
+// solution (geometric HDOP plus the fix covariances and the clock's wander):
+// a new position enters only where it lowers that bound.
+TEST(Waploc, DynamicReplacementNeverIncreasesThePositionBound) {
     World w;
     ApLocatorConfig cfg;
     cfg.max_references = 5;
@@ -170,14 +173,21 @@ TEST(Waploc, DynamicReplacementNeverIncreasesHdop) {
     for (int i = 0; i < 60; ++i) {
         const Eigen::Vector3d p(u(rng), u(rng), 1.5);
         for (int k = 0; k < 3; ++k, t += 0.1) {
-            const auto before = loc.reference_positions();
+            const auto before_refs = loc.reference_positions().size();
             const auto sol = loc.solution();
-            loc.add(w.observe("sp1", p, t));
-            if (before.size() == cfg.max_references && sol.valid) {
+            const auto before = sol.valid ? loc.position_bound_m(sol.ap_enu_m) : std::nullopt;
+            // Deferred: the bound is compared at the same solution, before the re-solve.
+            const bool changed = loc.add_deferred(w.observe("sp1", p, t));
+            if (before_refs == cfg.max_references && before) {
                 ++decisions;
-                EXPECT_LE(engine::waploc_hdop(loc.reference_positions(), sol.ap_enu_m),
-                          engine::waploc_hdop(before, sol.ap_enu_m) + 1e-12);
+                const auto after = loc.position_bound_m(sol.ap_enu_m);
+                ASSERT_TRUE(after.has_value());
+                EXPECT_LE(*after, *before + 1e-9);
+                if (!changed) {
+                    EXPECT_NEAR(*after, *before, 1e-9);  // a declined position leaves it alone
+                }
             }
+            loc.solve_pending();
         }
     }
     EXPECT_GT(decisions, 100);

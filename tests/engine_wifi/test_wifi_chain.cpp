@@ -3,7 +3,9 @@
 // clock selection, stored APs, the peer path and the Table 4-1 presets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "engine/ap_tracker.hpp"
@@ -208,7 +210,21 @@ TEST(WifiChain, PeerObservationsLocateWithoutOwnFixes) {
     }
     EXPECT_GT(shared, 4000u);
     EXPECT_EQ(listener.counters().peer_observations, shared);
-    for (const auto& [bssid, rec] : listener.aps()) EXPECT_TRUE(rec.location.valid);
+    // At least three of four, each near the truth or honest about it: in this
+    // world one AP's rival minimum can still cost within the decision gap
+    // after three sides, and then the AP is rightly not called located.
+    int located = 0;
+    for (const auto& [bssid, rec] : listener.aps()) {
+        if (!rec.location.valid) continue;
+        ++located;
+        const auto truth = std::find_if(w.aps.begin(), w.aps.end(), [&](const Eigen::Vector3d& ap) {
+            return (ap.head<2>() - rec.location.ap_enu_m.head<2>()).norm() < 30.0;
+        });
+        ASSERT_NE(truth, w.aps.end()) << rec.location.ap_enu_m.transpose();
+        const double err = (rec.location.ap_enu_m.head<2>() - truth->head<2>()).norm();
+        EXPECT_LT(err, std::max(3.0, 4.0 * engine::horizontal_sigma_m(rec.location.cov_enu_m2)));
+    }
+    EXPECT_GE(located, 3);
 }
 
 TEST(WifiChain, ThesisPresets) {
@@ -224,3 +240,31 @@ TEST(WifiChain, ThesisPresets) {
 }
 
 }  // namespace
+
+// A record drops its location once the locator's latest solution lies outside
+// the 99 % ellipse of the two covariances together, and only then.
+TEST(WifiChain, LocationIsWithdrawnOnlyWhenTheLocatorMovesOutsideItsEllipse) {
+    engine::ApSolution located;
+    located.valid = true;
+    located.ap_enu_m = {0.0, 0.0, 0.0};
+    located.cov_enu_m2 = Eigen::Matrix3d::Identity() * 4.0;  // 2 m per axis
+    engine::ApSolution latest = located;
+    latest.cov_enu_m2 = Eigen::Matrix3d::Identity() * 4.0;
+    // Summed variance 8 m² per axis: the 99 % radius is √(9.21·8) = 8.58 m.
+    latest.ap_enu_m = {8.0, 0.0, 0.0};
+    EXPECT_FALSE(engine::location_contradicted(latest, located));
+    latest.ap_enu_m = {6.2, 6.2, 0.0};  // 8.77 m away
+    EXPECT_TRUE(engine::location_contradicted(latest, located));
+    // A wide latest solution agrees with anything it covers.
+    latest.cov_enu_m2 = Eigen::Matrix3d::Identity() * 400.0;
+    EXPECT_FALSE(engine::location_contradicted(latest, located));
+    // Nothing to contradict, or nothing to contradict with.
+    latest.valid = false;
+    EXPECT_FALSE(engine::location_contradicted(latest, located));
+    latest.valid = true;
+    located.valid = false;
+    EXPECT_FALSE(engine::location_contradicted(latest, located));
+    located.valid = true;
+    latest.cov_enu_m2(0, 0) = std::numeric_limits<double>::infinity();
+    EXPECT_FALSE(engine::location_contradicted(latest, located));
+}
