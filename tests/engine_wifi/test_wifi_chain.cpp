@@ -217,11 +217,9 @@ TEST(WifiChain, PeerObservationsLocateWithoutOwnFixes) {
     for (const auto& [bssid, rec] : listener.aps()) {
         if (!rec.location.valid) continue;
         ++located;
-        const auto truth = std::find_if(w.aps.begin(), w.aps.end(), [&](const Eigen::Vector3d& ap) {
-            return (ap.head<2>() - rec.location.ap_enu_m.head<2>()).norm() < 30.0;
-        });
-        ASSERT_NE(truth, w.aps.end()) << rec.location.ap_enu_m.transpose();
-        const double err = (rec.location.ap_enu_m.head<2>() - truth->head<2>()).norm();
+        const std::size_t ap = bssid[5] - 1u;  // Walk::beacon numbers the BSSIDs from 1
+        ASSERT_LT(ap, w.aps.size());
+        const double err = (rec.location.ap_enu_m.head<2>() - w.aps[ap].head<2>()).norm();
         EXPECT_LT(err, std::max(3.0, 4.0 * engine::horizontal_sigma_m(rec.location.cov_enu_m2)));
     }
     EXPECT_GE(located, 3);
