@@ -12,6 +12,10 @@
 
 namespace seampos::engine {
 
+// χ² with 2 degrees of freedom at 99 %: a horizontal position outside this
+// Mahalanobis distance² of another is a different answer, not the same one.
+inline constexpr double kChi2TwoDof99 = 9.21;
+
 enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
 
 // Tuning of the robust losses, in σ of the normalised residual.

@@ -370,7 +370,7 @@ ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double
     const auto cov_ldlt = cov.ldlt();
     for (const auto& s : found) {
         const Eigen::Vector2d d = (s.ap_enu_m - out.ap_enu_m).head<2>();
-        if (d.norm() > 1.0 && d.dot(cov_ldlt.solve(d)) > 9.21) {
+        if (d.norm() > 1.0 && d.dot(cov_ldlt.solve(d)) > kChi2TwoDof99) {
             out.rival_cost_gap = std::min(out.rival_cost_gap, s.cost - out.cost);
         }
     }

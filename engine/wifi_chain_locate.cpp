@@ -15,7 +15,6 @@ namespace {
 // range unknown also holds (docs/sync.md), as a 1σ on the drift prior.
 constexpr double kWalkingRadialSpeedMps = 2.0;
 constexpr double kPeerSolveSpacingS = 1.0;  // peers' data alone solves at most this often
-constexpr double kChi2TwoDof99 = 9.21;
 
 void add_device(std::vector<std::string>& devices, const std::string& id) {
     const auto it = std::lower_bound(devices.begin(), devices.end(), id);
@@ -92,7 +91,7 @@ bool location_contradicted(const ApSolution& latest, const ApSolution& located) 
 
 void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, std::int64_t t_ns) {
     if (!config_.track_after_lock || tracking(bssid) || !s.valid || !s.converged) return;
-    const double sigma = std::sqrt(std::max(s.cov_enu_m2(0, 0) + s.cov_enu_m2(1, 1), 0.0));
+    const double sigma = horizontal_sigma_m(s.cov_enu_m2);
     const std::size_t min_refs = std::min(config_.lock_min_references, config_.locator.max_references);
     if (sigma > config_.lock_max_sigma_m || s.hdop > config_.lock_max_hdop ||
         s.pseudorange_count < config_.lock_min_pseudoranges || s.reference_count < min_refs ||
