@@ -29,6 +29,10 @@
 
 namespace seampos::engine {
 
+// A walking receiver's radial speed: what an AP clock rate measured with the
+// range unknown also holds (docs/sync.md), as a 1σ on the locator's drift prior.
+inline constexpr double kWalkingRadialSpeedMps = 2.0;
+
 // Which clock the radiotap timestamp field (22) counts in.
 enum class RxTimestampClock : std::uint8_t {
     Auto,       // UTC when within 10 ms of the mapped kernel time, monotonic when within

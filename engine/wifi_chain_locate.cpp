@@ -11,9 +11,6 @@ namespace seampos::engine {
 
 namespace {
 
-// A walking receiver's radial speed: what an AP clock rate measured with the
-// range unknown also holds (docs/sync.md), as a 1σ on the drift prior.
-constexpr double kWalkingRadialSpeedMps = 2.0;
 constexpr double kPeerSolveSpacingS = 1.0;  // peers' data alone solves at most this often
 
 void add_device(std::vector<std::string>& devices, const std::string& id) {

@@ -1,0 +1,124 @@
+// Why Table 4-1's single-phone tests 1 and 3 (three reference positions kept
+// from the start) locate no AP, in the locator's own Cramér-Rao bound on the
+// scenario's walk: the first three fixes cannot, the best three could, but
+// choosing those needs the AP's position (docs/wifi-chain.md "Three positions").
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "engine/waploc.hpp"
+#include "engine/wifi_chain.hpp"
+
+namespace seampos {
+namespace {
+
+constexpr std::int64_t kEpoch0Ns = 1'428'912'000'000'000'000;
+constexpr double kWalkPeriodS = 320.0;     // scenarios/table4-1-single-gnss.toml: 80 m square at 1 m/s
+constexpr double kFixSigmaPerAxisM = 1.38;  // its fixes' bound in seampos eval: 1.95 m horizontal
+constexpr double kTimingSigmaNs = 1.0;      // receive and transmit time each (optimistic: lowers the bound)
+constexpr int kBeaconsPerFix = 10;          // 100 TU beacons, one fix per second
+
+// The scenario's walk: the perimeter from (-40, -40) eastwards, anticlockwise.
+Eigen::Vector3d walk_enu_m(double t_s) {
+    const double s = std::fmod(t_s, kWalkPeriodS);
+    if (s < 80.0) return {-40.0 + s, -40.0, 0.0};
+    if (s < 160.0) return {40.0, -40.0 + (s - 80.0), 0.0};
+    if (s < 240.0) return {40.0 - (s - 160.0), 40.0, 0.0};
+    return {-40.0, 40.0 - (s - 240.0), 0.0};
+}
+
+// The bound for references at the fixes of these epochs (s into the walk),
+// with the engine's drift prior σ (its walking radial-speed allowance).
+double bound_m(const std::vector<double>& epochs_s, const Eigen::Vector3d& ap_m, double drift_sigma_mps) {
+    engine::ApLocatorConfig config;
+    config.policy = engine::ReferencePolicy::KeepFirst;
+    config.max_references = epochs_s.size();
+    config.min_cross_spread_m = 0.0;  // the bound of any set, collinear ones included
+    engine::ApLocator locator(config);
+    locator.set_drift_prior(0.0, drift_sigma_mps);
+    for (double epoch_s : epochs_s) {
+        const std::int64_t fix_ns = kEpoch0Ns + std::llround(epoch_s * 1e9);
+        for (int k = 0; k < kBeaconsPerFix; ++k) {
+            const double t_s = epoch_s + k * 0.1024;
+            engine::ApObservation o;
+            o.device = "sp1";
+            const std::int64_t t_ns = kEpoch0Ns + std::llround(t_s * 1e9);
+            o.t_rx_utc = hal::utc_from_ns(t_ns);
+            o.t_rx_sigma_ns = kTimingSigmaNs;
+            o.tx_sigma_ns = kTimingSigmaNs;
+            o.t_tx_ap_ns = t_ns;
+            o.rx_enu_m = walk_enu_m(epoch_s);
+            o.rx_cov_enu_m2 = Eigen::Vector3d(kFixSigmaPerAxisM * kFixSigmaPerAxisM,
+                                              kFixSigmaPerAxisM * kFixSigmaPerAxisM, 9.0)
+                                  .asDiagonal();
+            o.reference_utc_ns = fix_ns;
+            o.rx_offset_m = walk_enu_m(t_s) - o.rx_enu_m;
+            locator.add_deferred(o);
+        }
+    }
+    return locator.position_bound_m(ap_m).value_or(std::numeric_limits<double>::infinity());
+}
+
+struct BestTriple {
+    double bound_m = std::numeric_limits<double>::infinity();
+    std::vector<double> epochs_s;
+};
+
+// The lowest bound over every three fixes 10 s apart on one lap.
+BestTriple best_three(const Eigen::Vector3d& ap_m, double drift_sigma_mps) {
+    BestTriple best;
+    constexpr double kStepS = 10.0;
+    const int n = static_cast<int>(kWalkPeriodS / kStepS);
+    for (int a = 0; a < n; ++a) {
+        for (int b = a + 1; b < n; ++b) {
+            for (int c = b + 1; c < n; ++c) {
+                const std::vector<double> epochs{a * kStepS, b * kStepS, c * kStepS};
+                const double bound = bound_m(epochs, ap_m, drift_sigma_mps);
+                if (bound < best.bound_m) best = {bound, epochs};
+            }
+        }
+    }
+    return best;
+}
+
+const std::vector<Eigen::Vector3d> kAps{{-20, -20, 3}, {20, -20, 3}, {20, 20, 3}, {-20, 20, 3}};
+
+// Keep-first's three (the first fix, the next one 10 m on, the first one 2 m off
+// that line: after the first corner) cannot locate any AP within the located σ.
+TEST(WaplocThreePositions, TheFirstThreeFixesOfTheWalkBoundNoApWithinTheLocatedSigma) {
+    const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
+    const std::vector<double> first_three{0, 10, 82};
+    for (const auto& ap : kAps) {
+        const double bound = bound_m(first_three, ap, engine::kWalkingRadialSpeedMps);
+        std::printf("AP (%+.0f, %+.0f): fixes at 0, 10, 82 s: bound %.2f m\n", ap.x(), ap.y(), bound);
+        EXPECT_GT(bound, located_sigma_m);
+    }
+}
+
+// The information is there on the walk: the best three fixes, chosen knowing
+// where the AP is, bound it within the located σ (at about the thesis's 12.3 m
+// mean for test 1), as do seven fixes 40 s apart (test 2's number) or three
+// with the drift known to 0.01 m/s.
+TEST(WaplocThreePositions, TheBestThreeSevenOrAKnownDriftBoundEveryApWithinIt) {
+    const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
+    const std::vector<double> seven{0, 40, 80, 120, 160, 200, 240};
+    for (const auto& ap : kAps) {
+        const BestTriple best = best_three(ap, engine::kWalkingRadialSpeedMps);
+        const double with_seven = bound_m(seven, ap, engine::kWalkingRadialSpeedMps);
+        const BestTriple known_drift = best_three(ap, 0.01);
+        std::printf("AP (%+.0f, %+.0f): best three fixes (%.0f, %.0f, %.0f s) %.2f m; seven 40 s apart %.2f m; "
+                    "best three with the drift known to 0.01 m/s %.2f m\n",
+                    ap.x(), ap.y(), best.epochs_s[0], best.epochs_s[1], best.epochs_s[2], best.bound_m, with_seven,
+                    known_drift.bound_m);
+        EXPECT_LT(best.bound_m, located_sigma_m);
+        EXPECT_LT(with_seven, located_sigma_m);
+        EXPECT_LT(known_drift.bound_m, best.bound_m);
+    }
+}
+
+}  // namespace
+}  // namespace seampos
