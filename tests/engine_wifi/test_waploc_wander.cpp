@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -114,6 +115,38 @@ TEST(WaplocWander, OffsetStatesKeepTheCovarianceHonestWhereALineIsOverconfident)
     EXPECT_LT(nees_wander, 3.2);
     // The straight-line clock treats seven minutes of wander as exact.
     EXPECT_GT(nees_line, 2.0 * nees_wander);
+}
+
+// Forty beacons over 4 s at each fix, with timing fine enough that the clock's
+// wander dominates, still give a consistent covariance. The rows of one
+// reference are one random walk from its epoch, which the solver treats as
+// independent rows; a whitening by that random walk alone (tried) came out
+// conservative here (NEES 1.4-1.5 over 100 trials against 2.0), because the
+// same rows also tell the wander between the references' epochs, which that
+// covariance leaves out (docs/waploc.md).
+TEST(WaplocWander, DenseBeaconsAtAFixKeepTheCovarianceConsistent) {
+    const Eigen::Vector3d truth = WanderingAp(0).ap;
+    constexpr int kTrials = 30;
+    double nees = 0.0;
+    for (int i = 0; i < kTrials; ++i) {
+        WanderingAp w(5000 + static_cast<std::uint64_t>(i));
+        w.sigma_t_ns = 0.3;
+        ApLocatorConfig cfg;
+        cfg.max_references = 20;
+        cfg.max_pseudoranges_per_reference = 40;
+        ApLocator loc(cfg);
+        for (double t = 0.0; t < 160.0; t += 8.0) {
+            for (const auto& o : w.fix(on_square(t), t, 40)) loc.add_deferred(o);
+        }
+        const engine::ApSolution s = loc.solve_pending();
+        ASSERT_TRUE(s.valid) << i;
+        nees += nees_2d(s, truth);
+    }
+    nees /= kTrials;
+    std::printf("dense beacons: mean NEES %.2f over %d trials\n", nees, kTrials);
+    // Two degrees of freedom: 2 on average (30 trials: ±0.73 at 2σ).
+    EXPECT_GT(nees, 1.2);
+    EXPECT_LT(nees, 3.3);
 }
 
 TEST(WaplocWander, StraightWalkLeavesARivalMinimumThatBlocksLocation) {
