@@ -27,7 +27,7 @@ if(SEAMPOS_LINKER)
     add_link_options(-fuse-ld=${SEAMPOS_LINKER})
 endif()
 
-# Off by default until a full CI run has measured it (docs/ci.md).
+# Off by default; the ci-* presets turn it on (docs/ci.md).
 option(SEAMPOS_PCH "Precompile the common headers of the test executables (GCC)" OFF)
 
 set(SEAMPOS_PCH_TEST_HEADERS
