@@ -62,6 +62,7 @@ bool same_wifi_config(const engine::WifiChainConfig& a, const engine::WifiChainC
            a.position_window_s == b.position_window_s && a.gnss_fresh_s == b.gnss_fresh_s &&
            a.share_observations == b.share_observations && a.locator.max_references == b.locator.max_references &&
            a.locator.policy == b.locator.policy && a.locator.clock_window_s == b.locator.clock_window_s &&
+           a.locator.fix_error_correlation_s == b.locator.fix_error_correlation_s &&
            a.locator.loss == b.locator.loss && a.sync.resync_interval_s == b.sync.resync_interval_s;
 }
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <string_view>
 
 #include "engine/crlb.hpp"
 #include "engine/sync.hpp"
@@ -47,7 +48,9 @@ struct Problem {
     };
     struct Ref {
         Eigen::Vector3d rx;   // the fix (the line of sight of its error)
-        Eigen::Matrix3d rx_cov;
+        Eigen::Matrix3d rx_cov_chol;  // L of the fix's covariance L·Lᵀ
+        int device = 0;       // fixes of one device share a slowly varying error
+        std::int64_t epoch_ns = 0;
     };
     std::vector<Row> rows;
     std::vector<Ref> refs;
@@ -66,14 +69,37 @@ struct Problem {
         else return {x(0), x(1), x(2)};
     }
     // The offsets' prior information at x (the fix part follows the line of sight).
+    // One device's fix errors drift slowly (Corr = exp(−|Δt|/τ), τ =
+    // fix_error_correlation_s): with e_k = L_k·z_k and Corr(z_j, z_k) = ρ·I,
+    // Cov(u_j·e_j, u_k·e_k) = ρ·(L_jᵀu_j)·(L_kᵀu_k), a Schur product of two PSD matrices.
     RefMat offset_info(const Vec& x) const {
         RefMat c = clock_cov;
         const Eigen::Vector3d ap = ap_of(x);
-        for (std::size_t k = 0; k < refs.size(); ++k) {
-            const Eigen::Vector3d u = unit_from(ap, refs[k].rx);
-            c(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)) += std::max(u.dot(refs[k].rx_cov * u), 1e-6);
+        const auto n = static_cast<Eigen::Index>(refs.size());
+        Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, static_cast<int>(kMaxApReferences)> a(3, n);
+        for (Eigen::Index k = 0; k < n; ++k) {
+            const Ref& r = refs[static_cast<std::size_t>(k)];
+            a.col(k) = r.rx_cov_chol.transpose() * unit_from(ap, r.rx);
+            c(k, k) += std::max(a.col(k).squaredNorm(), 1e-6);
         }
+        add_fix_error_correlation(a, c);
         return c.ldlt().solve(RefMat::Identity(c.rows(), c.cols()));
+    }
+    template <typename A>
+    void add_fix_error_correlation(const A& a, RefMat& c) const {
+        const double tau_s = config->fix_error_correlation_s;
+        if (tau_s <= 0.0) return;
+        for (std::size_t j = 0; j < refs.size(); ++j) {
+            for (std::size_t k = j + 1; k < refs.size(); ++k) {
+                if (refs[j].device != refs[k].device) continue;
+                const double rho = std::exp(-std::abs(hal::seconds_of(refs[j].epoch_ns - refs[k].epoch_ns)) / tau_s);
+                const auto ej = static_cast<Eigen::Index>(j);
+                const auto ek = static_cast<Eigen::Index>(k);
+                const double v = rho * a.col(ej).dot(a.col(ek));
+                c(ej, ek) += v;
+                c(ek, ej) += v;
+            }
+        }
     }
     double prior_cost(const Vec& x) const {
         const Eigen::Matrix<double, N, 1> d = x.template head<N>() - prior_mean;
@@ -216,6 +242,21 @@ typename Problem<N>::RefMat clock_offsets_cov(const std::vector<std::int64_t>& e
     return c;
 }
 
+// L with L·Lᵀ = cov; the square root of the diagonal when cov is not positive definite.
+Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(cov);
+    if (llt.info() == Eigen::Success) return llt.matrixL();
+    return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+}
+
+// A small index per device id (references keep the device as a string).
+int device_index(std::vector<std::string_view>& devices, std::string_view id) {
+    const auto it = std::find(devices.begin(), devices.end(), id);
+    if (it != devices.end()) return static_cast<int>(it - devices.begin());
+    devices.push_back(id);
+    return static_cast<int>(devices.size()) - 1;
+}
+
 template <int N>
 Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m) {
     Problem<N> pb;
@@ -225,10 +266,11 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     // Within a reference's span (its pseudoranges lie around the fix) the clock
     // wanders too: white FM's phase variance grows as h0/2 per second.
     const double wander_m2_per_s = config.clock.h0 / 2.0 * kSpeedOfLightMps * kSpeedOfLightMps;
+    std::vector<std::string_view> devices;
     for (const auto& ref : in.references) {
         const std::int64_t epoch = reference_epoch_ns(ref);
         const int k = static_cast<int>(pb.refs.size());
-        pb.refs.push_back({ref.rx_enu_m, ref.rx_cov_enu_m2});
+        pb.refs.push_back({ref.rx_enu_m, covariance_chol(ref.rx_cov_enu_m2), device_index(devices, ref.device), epoch});
         epochs.push_back(epoch);
         for (const auto& pr : ref.pseudoranges) {
             const double near_s = std::abs(hal::seconds_of(pr.t_rx_ns - epoch));

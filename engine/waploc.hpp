@@ -67,6 +67,10 @@ struct ApLocatorConfig {
     // clock's wander between the references' epochs (plus the fix's error along
     // the line of sight); a zero ClockNoise is the straight-line clock.
     ClockNoise clock = kApClockNoise;
+    // One device's GNSS fix errors are correlated over this many seconds
+    // (exp(−|Δt|/τ) between its references; 0: independent): multipath and the
+    // atmosphere change slowly. 20 s is the simulator's default (docs/waploc.md).
+    double fix_error_correlation_s = 20.0;
     RobustLoss loss = RobustLoss::Cauchy;
     RobustTuning robust;                 // Huber k, Cauchy c (in σ)
     double outlier_sigma = 3.0;          // |residual| above this many σ at the solution: outlier

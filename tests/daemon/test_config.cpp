@@ -183,6 +183,7 @@ share_observations = false
 max_references = 5
 policy = "keep-first"
 clock_window_s = 20.0
+fix_error_correlation_s = 45.0
 resync_interval_s = 30.0
 loss = "huber"
 )", "test.toml");
@@ -201,6 +202,7 @@ loss = "huber"
     EXPECT_EQ(w.locator.max_references, 5u);
     EXPECT_EQ(w.locator.policy, seampos::engine::ReferencePolicy::KeepFirst);
     EXPECT_DOUBLE_EQ(w.locator.clock_window_s, 20.0);
+    EXPECT_DOUBLE_EQ(w.locator.fix_error_correlation_s, 45.0);
     EXPECT_DOUBLE_EQ(w.sync.resync_interval_s, 30.0);
     EXPECT_EQ(w.locator.loss, seampos::engine::RobustLoss::Huber);
 }
@@ -222,6 +224,7 @@ TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
     EXPECT_EQ(c.engine.wifi.locator.policy, w.locator.policy);
     EXPECT_EQ(c.engine.wifi.locator.loss, w.locator.loss);
     EXPECT_DOUBLE_EQ(c.engine.wifi.locator.clock_window_s, w.locator.clock_window_s);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.locator.fix_error_correlation_s, w.locator.fix_error_correlation_s);
     EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, w.sync.resync_interval_s);
     EXPECT_DOUBLE_EQ(c.engine.wifi.gnss_fresh_s, w.gnss_fresh_s);
 }

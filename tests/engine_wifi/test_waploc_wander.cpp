@@ -36,6 +36,9 @@ struct WanderingAp {
     std::normal_distribution<double> n01{0.0, 1.0};
     double wander_ns = 0.0;
     double last_t_s = 0.0;
+    double fix_tau_s = 0.0;  // > 0: the fix error is Gauss-Markov with this correlation time
+    Eigen::Vector3d fix_err = Eigen::Vector3d::Zero();
+    double last_fix_t_s = -1e9;
 
     explicit WanderingAp(std::uint64_t seed) : rng(seed) {}
 
@@ -47,7 +50,11 @@ struct WanderingAp {
     }
     // One fix at `rx` at t_s and `n` beacons 0.1 s apart around it, one fix error shared.
     std::vector<ApObservation> fix(const Eigen::Vector3d& rx, double t_s, int n) {
-        const Eigen::Vector3d err = fix_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), 0.0);
+        const Eigen::Vector3d draw = fix_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), 0.0);
+        const double a = fix_tau_s > 0.0 ? std::exp(-(t_s - last_fix_t_s) / fix_tau_s) : 0.0;
+        fix_err = a * fix_err + std::sqrt(1.0 - a * a) * draw;
+        last_fix_t_s = t_s;
+        const Eigen::Vector3d err = fix_err;
         const std::int64_t epoch = kUtc0Ns + std::llround(t_s * 1e9);
         std::vector<ApObservation> out;
         for (int k = 0; k < n; ++k) {
@@ -147,6 +154,48 @@ TEST(WaplocWander, DenseBeaconsAtAFixKeepTheCovarianceConsistent) {
     // Two degrees of freedom: 2 on average (30 trials: ±0.73 at 2σ).
     EXPECT_GT(nees, 1.2);
     EXPECT_LT(nees, 3.3);
+}
+
+// Fix errors that drift slowly (Gauss-Markov over 20 s, as the simulator's),
+// a reference every 8 s round the square, and a clock quiet enough (h0 / 100)
+// that the fix errors dominate: counted as independent, the references look
+// like more looks at the fix error than they are.
+double nees_with_drifting_fixes(double model_tau_s) {
+    const Eigen::Vector3d truth = WanderingAp(0).ap;
+    constexpr int kTrials = 40;
+    double nees = 0.0;
+    for (int i = 0; i < kTrials; ++i) {
+        WanderingAp w(7000 + static_cast<std::uint64_t>(i));
+        w.h0 /= 100.0;
+        w.fix_tau_s = 20.0;
+        w.fix_sigma_m = 1.5;
+        w.sigma_t_ns = 0.5;
+        ApLocatorConfig cfg;
+        cfg.max_references = 32;
+        cfg.clock = {engine::kApClockNoise.h0 / 100.0, engine::kApClockNoise.h_m2 / 100.0};
+        cfg.fix_error_correlation_s = model_tau_s;
+        ApLocator loc(cfg);
+        for (double t = 0.0; t < 240.0; t += 8.0) {
+            for (const auto& o : w.fix(on_square(t + 60.0), t, 10)) loc.add_deferred(o);
+        }
+        const engine::ApSolution s = loc.solve_pending();
+        if (!s.valid) return -1.0;
+        nees += nees_2d(s, truth);
+    }
+    return nees / kTrials;
+}
+
+TEST(WaplocWander, SlowlyDriftingFixErrorsAreNotCountedAsIndependent) {
+    const double modelled = nees_with_drifting_fixes(20.0);
+    const double independent = nees_with_drifting_fixes(0.0);
+    std::printf("fix errors Gauss-Markov over 20 s: mean NEES %.2f with fix_error_correlation_s = 20, %.2f with 0\n",
+                modelled, independent);
+    ASSERT_GT(modelled, 0.0);
+    ASSERT_GT(independent, 0.0);
+    // Two degrees of freedom: 2 on average (40 trials: ±0.63 at 2σ).
+    EXPECT_GT(modelled, 1.3);
+    EXPECT_LT(modelled, 3.0);
+    EXPECT_GT(independent, 2.0 * modelled);
 }
 
 TEST(WaplocWander, StraightWalkLeavesARivalMinimumThatBlocksLocation) {
