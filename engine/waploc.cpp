@@ -55,6 +55,7 @@ struct Problem {
     std::vector<Row> rows;
     std::vector<Ref> refs;
     RefMat clock_cov;         // offsets' clock part, m²
+    RefMat fix_rho;           // exp(−|Δt|/τ) between one device's references, 0 across devices; empty: τ = 0
     double ap_up_m = 0.0;
     Eigen::Matrix<double, N, N> prior_info = Eigen::Matrix<double, N, N>::Zero();
     Eigen::Matrix<double, N, 1> prior_mean = Eigen::Matrix<double, N, 1>::Zero();
@@ -87,17 +88,14 @@ struct Problem {
     }
     template <typename A>
     void add_fix_error_correlation(const A& a, RefMat& c) const {
-        const double tau_s = config->fix_error_correlation_s;
-        if (tau_s <= 0.0) return;
-        for (std::size_t j = 0; j < refs.size(); ++j) {
-            for (std::size_t k = j + 1; k < refs.size(); ++k) {
-                if (refs[j].device != refs[k].device) continue;
-                const double rho = std::exp(-std::abs(hal::seconds_of(refs[j].epoch_ns - refs[k].epoch_ns)) / tau_s);
-                const auto ej = static_cast<Eigen::Index>(j);
-                const auto ek = static_cast<Eigen::Index>(k);
-                const double v = rho * a.col(ej).dot(a.col(ek));
-                c(ej, ek) += v;
-                c(ek, ej) += v;
+        if (fix_rho.size() == 0) return;
+        const auto n = static_cast<Eigen::Index>(refs.size());
+        for (Eigen::Index j = 0; j < n; ++j) {
+            for (Eigen::Index k = j + 1; k < n; ++k) {
+                if (fix_rho(j, k) == 0.0) continue;
+                const double v = fix_rho(j, k) * a.col(j).dot(a.col(k));
+                c(j, k) += v;
+                c(k, j) += v;
             }
         }
     }
@@ -249,6 +247,24 @@ Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov) {
     return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
 }
 
+// The fix errors' correlation between references, computed once per problem
+// (the prior is evaluated at every LM step).
+template <int N>
+typename Problem<N>::RefMat fix_error_rho(const std::vector<typename Problem<N>::Ref>& refs, double tau_s) {
+    const auto n = static_cast<Eigen::Index>(refs.size());
+    typename Problem<N>::RefMat rho = Problem<N>::RefMat::Zero(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+        for (Eigen::Index k = j + 1; k < n; ++k) {
+            const auto& rj = refs[static_cast<std::size_t>(j)];
+            const auto& rk = refs[static_cast<std::size_t>(k)];
+            if (rj.device != rk.device) continue;
+            rho(j, k) = std::exp(-std::abs(hal::seconds_of(rj.epoch_ns - rk.epoch_ns)) / tau_s);
+            rho(k, j) = rho(j, k);
+        }
+    }
+    return rho;
+}
+
 // A small index per device id (references keep the device as a string).
 int device_index(std::vector<std::string_view>& devices, std::string_view id) {
     const auto it = std::find(devices.begin(), devices.end(), id);
@@ -279,6 +295,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         }
     }
     pb.clock_cov = clock_offsets_cov<N>(epochs, config.clock);
+    if (config.fix_error_correlation_s > 0.0) pb.fix_rho = fix_error_rho<N>(pb.refs, config.fix_error_correlation_s);
     if (in.prior) {
         const int k = (N == 5 && in.prior->three_d) ? 3 : 2;
         const Eigen::MatrixXd cov = in.prior->cov_m2.topLeftCorner(k, k);
