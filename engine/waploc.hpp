@@ -78,6 +78,34 @@ struct ApLocatorConfig {
     double tolerance_m = 1e-4;           // step size at convergence
 };
 
+// Devices whose fix errors a window hands on to the next (the latest ones).
+inline constexpr std::size_t kMaxCarriedFixErrors = 4;
+inline constexpr int kMaxApPriorDim = 3 + 3 * static_cast<int>(kMaxCarriedFixErrors);
+using ApPriorVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxApPriorDim, 1>;
+using ApPriorMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxApPriorDim, kMaxApPriorDim>;
+
+// One device's GNSS fix error at its last reference epoch of the window a
+// prior comes from, as z in e = L·z (L the Cholesky factor of that fix's
+// covariance; z ~ N(0, I) before any data).
+struct ApCarriedFixError {
+    std::string device;
+    std::int64_t epoch_ns = 0;
+};
+
+struct ApPositionPrior {
+    Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cov_m2 = Eigen::Matrix3d::Identity();
+    bool three_d = false;  // false: only the east/north block carries information
+    // A closed clock window's posterior also holds its devices' fix errors at its
+    // end, jointly with the position: they drift slowly (fix_error_correlation_s),
+    // so the next window's fixes share part of them and the window's position
+    // error with them. joint_mean = [enu_m, z_1, z_2, ...]; joint_cov over the
+    // same. Empty fix_errors: the position alone (enu_m, cov_m2).
+    std::vector<ApCarriedFixError> fix_errors;
+    ApPriorVec joint_mean;
+    ApPriorMat joint_cov;
+};
+
 // The solution of one AP.
 struct ApSolution {
     bool valid = false;
@@ -104,6 +132,9 @@ struct ApSolution {
     // e.g. the mirror image across a straight walk) minus this one's; +inf
     // when every start found this solution. Small: the data cannot tell them apart.
     double rival_cost_gap = std::numeric_limits<double>::infinity();
+    // With clock windows and correlated fix errors: what this solution hands
+    // the next window (the position jointly with the devices' fix errors).
+    std::optional<ApPositionPrior> next_window_prior;
 
     // UTC − AP clock at t in ns (whole + fraction), from the fitted clock model.
     double offset_rel_ns(hal::UtcTime t) const;  // relative to bias_anchor_ns
@@ -152,11 +183,6 @@ struct ApReference {
     std::vector<ApPseudorange> pseudoranges;
 };
 
-struct ApPositionPrior {
-    Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d cov_m2 = Eigen::Matrix3d::Identity();
-    bool three_d = false;  // false: only the east/north block carries information
-};
 
 struct ApDriftPrior {
     double b1_mps = 0.0;

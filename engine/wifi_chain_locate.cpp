@@ -228,7 +228,7 @@ void WifiChain::load_ap(const StoredAp& stored) { pending_loads_.push_back(store
 void WifiChain::apply_loads(const LocalFrame& frame) {
     for (const StoredAp& s : pending_loads_) {
         if (!s.cov_enu_m2.allFinite() || !std::isfinite(s.lat_deg) || !std::isfinite(s.lon_deg)) continue;
-        ApPositionPrior prior{frame.to_enu({s.lat_deg, s.lon_deg, s.h_m}), s.cov_enu_m2, false};
+        ApPositionPrior prior{frame.to_enu({s.lat_deg, s.lon_deg, s.h_m}), s.cov_enu_m2, false, {}, {}, {}};
         auto& locator = locators_.try_emplace(s.bssid, config_.locator).first->second;
         locator.set_position_prior(prior);
         ApRecord& rec = records_[s.bssid];

@@ -6,7 +6,9 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "engine/sync.hpp"
@@ -37,8 +39,11 @@ struct WanderingAp {
     double wander_ns = 0.0;
     double last_t_s = 0.0;
     double fix_tau_s = 0.0;  // > 0: the fix error is Gauss-Markov with this correlation time
-    Eigen::Vector3d fix_err = Eigen::Vector3d::Zero();
-    double last_fix_t_s = -1e9;
+    struct FixError {
+        Eigen::Vector3d e = Eigen::Vector3d::Zero();
+        double last_t_s = -1e9;
+    };
+    std::map<std::string, FixError> fix_errors;  // per device
 
     explicit WanderingAp(std::uint64_t seed) : rng(seed) {}
 
@@ -49,12 +54,13 @@ struct WanderingAp {
         return rate_ppb * t_s + wander_ns;
     }
     // One fix at `rx` at t_s and `n` beacons 0.1 s apart around it, one fix error shared.
-    std::vector<ApObservation> fix(const Eigen::Vector3d& rx, double t_s, int n) {
+    std::vector<ApObservation> fix(const Eigen::Vector3d& rx, double t_s, int n, const std::string& device = "sp1") {
         const Eigen::Vector3d draw = fix_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), 0.0);
-        const double a = fix_tau_s > 0.0 ? std::exp(-(t_s - last_fix_t_s) / fix_tau_s) : 0.0;
-        fix_err = a * fix_err + std::sqrt(1.0 - a * a) * draw;
-        last_fix_t_s = t_s;
-        const Eigen::Vector3d err = fix_err;
+        FixError& f = fix_errors[device];
+        const double a = fix_tau_s > 0.0 ? std::exp(-(t_s - f.last_t_s) / fix_tau_s) : 0.0;
+        f.e = a * f.e + std::sqrt(1.0 - a * a) * draw;
+        f.last_t_s = t_s;
+        const Eigen::Vector3d err = f.e;
         const std::int64_t epoch = kUtc0Ns + std::llround(t_s * 1e9);
         std::vector<ApObservation> out;
         for (int k = 0; k < n; ++k) {
@@ -62,7 +68,7 @@ struct WanderingAp {
             const std::int64_t t_ns = kUtc0Ns + std::llround(t * 1e9);
             const double prop_ns = (rx - ap).norm() / kC * 1e9;
             ApObservation o;
-            o.device = "sp1";
+            o.device = device;
             o.t_tx_ap_ns = t_ns - kThetaNs - std::llround(step_clock(t));
             o.t_rx_utc = hal::utc_from_ns(t_ns + std::llround(prop_ns + sigma_t_ns * n01(rng)));
             o.t_rx_sigma_ns = sigma_t_ns;
@@ -160,16 +166,33 @@ TEST(WaplocWander, DenseBeaconsAtAFixKeepTheCovarianceConsistent) {
 // a reference every 8 s round the square, and a clock quiet enough (h0 / 100)
 // that the fix errors dominate: counted as independent, the references look
 // like more looks at the fix error than they are.
-double nees_with_drifting_fixes(double model_tau_s) {
+WanderingAp with_drifting_fixes(std::uint64_t seed) {
+    WanderingAp w(seed);
+    w.fix_tau_s = 20.0;
+    w.fix_sigma_m = 1.5;
+    w.sigma_t_ns = 0.5;
+    return w;
+}
+
+// Mean NEES of `solve(seed)` over 40 seeds from seed0; −1 when a solution is
+// invalid (or, with `needs_prior`, never took a window's prior).
+template <typename Solve>
+double mean_nees(std::uint64_t seed0, bool needs_prior, Solve solve) {
     const Eigen::Vector3d truth = WanderingAp(0).ap;
     constexpr int kTrials = 40;
     double nees = 0.0;
     for (int i = 0; i < kTrials; ++i) {
-        WanderingAp w(7000 + static_cast<std::uint64_t>(i));
+        const engine::ApSolution s = solve(seed0 + static_cast<std::uint64_t>(i));
+        if (!s.valid || (needs_prior && !s.used_prior)) return -1.0;
+        nees += nees_2d(s, truth);
+    }
+    return nees / kTrials;
+}
+
+double nees_with_drifting_fixes(double model_tau_s) {
+    return mean_nees(7000, false, [&](std::uint64_t seed) {
+        WanderingAp w = with_drifting_fixes(seed);
         w.h0 /= 100.0;
-        w.fix_tau_s = 20.0;
-        w.fix_sigma_m = 1.5;
-        w.sigma_t_ns = 0.5;
         ApLocatorConfig cfg;
         cfg.max_references = 32;
         cfg.clock = {engine::kApClockNoise.h0 / 100.0, engine::kApClockNoise.h_m2 / 100.0};
@@ -178,11 +201,8 @@ double nees_with_drifting_fixes(double model_tau_s) {
         for (double t = 0.0; t < 240.0; t += 8.0) {
             for (const auto& o : w.fix(on_square(t + 60.0), t, 10)) loc.add_deferred(o);
         }
-        const engine::ApSolution s = loc.solve_pending();
-        if (!s.valid) return -1.0;
-        nees += nees_2d(s, truth);
-    }
-    return nees / kTrials;
+        return loc.solve_pending();
+    });
 }
 
 TEST(WaplocWander, SlowlyDriftingFixErrorsAreNotCountedAsIndependent) {
@@ -190,6 +210,44 @@ TEST(WaplocWander, SlowlyDriftingFixErrorsAreNotCountedAsIndependent) {
     const double independent = nees_with_drifting_fixes(0.0);
     std::printf("fix errors Gauss-Markov over 20 s: mean NEES %.2f with fix_error_correlation_s = 20, %.2f with 0\n",
                 modelled, independent);
+    ASSERT_GT(modelled, 0.0);
+    ASSERT_GT(independent, 0.0);
+    // Two degrees of freedom: 2 on average (40 trials: ±0.63 at 2σ).
+    EXPECT_GT(modelled, 1.3);
+    EXPECT_LT(modelled, 3.0);
+    EXPECT_GT(independent, 2.0 * modelled);
+}
+
+// Four devices, one on each side of the square, with fix errors Gauss-Markov
+// over 20 s, and 10 s clock windows (Table 4-1's re-sync): each window's
+// posterior becomes the next one's prior. A window's fixes share most of
+// their error with the next window's, so handing on the position alone counts
+// that error again in every window; the window hands on each device's fix
+// error with it (ApPositionPrior::fix_errors).
+double nees_with_clock_windows(double model_tau_s) {
+    return mean_nees(9000, true, [&](std::uint64_t seed) {
+        WanderingAp w = with_drifting_fixes(seed);
+        ApLocatorConfig cfg;
+        cfg.max_references = 32;
+        cfg.clock_window_s = 10.0;
+        cfg.fix_error_correlation_s = model_tau_s;
+        ApLocator loc(cfg);
+        for (double t = 0.0; t < 150.0; t += 2.0) {
+            for (int d = 0; d < 4; ++d) {
+                const std::string device = "sp" + std::to_string(d + 1);
+                for (const auto& o : w.fix(on_square(t + 80.0 * d), t, 5, device)) loc.add_deferred(o);
+            }
+            loc.solve_pending();  // as engine/wifi_chain does at every fix epoch
+        }
+        return loc.solve_pending();
+    });
+}
+
+TEST(WaplocWander, ClockWindowsHandOnTheFixErrorsWithThePosition) {
+    const double modelled = nees_with_clock_windows(20.0);
+    const double independent = nees_with_clock_windows(0.0);
+    std::printf("10 s clock windows, fix errors Gauss-Markov over 20 s: mean NEES %.2f with "
+                "fix_error_correlation_s = 20, %.2f with 0\n", modelled, independent);
     ASSERT_GT(modelled, 0.0);
     ASSERT_GT(independent, 0.0);
     // Two degrees of freedom: 2 on average (40 trials: ±0.63 at 2σ).
