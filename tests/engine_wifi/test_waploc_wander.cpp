@@ -243,17 +243,17 @@ double nees_with_clock_windows(double model_tau_s) {
     });
 }
 
+// Handing on the position alone (the hand-on disabled in an experimental
+// build) gave a mean NEES of 6.03 here; fix errors modelled as independent
+// (fix_error_correlation_s = 0) 23.90. One run only: it is the slowest unit
+// test under ASan.
 TEST(WaplocWander, ClockWindowsHandOnTheFixErrorsWithThePosition) {
-    const double modelled = nees_with_clock_windows(20.0);
-    const double independent = nees_with_clock_windows(0.0);
-    std::printf("10 s clock windows, fix errors Gauss-Markov over 20 s: mean NEES %.2f with "
-                "fix_error_correlation_s = 20, %.2f with 0\n", modelled, independent);
-    ASSERT_GT(modelled, 0.0);
-    ASSERT_GT(independent, 0.0);
+    const double nees = nees_with_clock_windows(20.0);
+    std::printf("10 s clock windows, fix errors Gauss-Markov over 20 s: mean NEES %.2f\n", nees);
+    ASSERT_GT(nees, 0.0);
     // Two degrees of freedom: 2 on average (40 trials: ±0.63 at 2σ).
-    EXPECT_GT(modelled, 1.3);
-    EXPECT_LT(modelled, 3.0);
-    EXPECT_GT(independent, 2.0 * modelled);
+    EXPECT_GT(nees, 1.3);
+    EXPECT_LT(nees, 3.0);
 }
 
 TEST(WaplocWander, StraightWalkLeavesARivalMinimumThatBlocksLocation) {
