@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "eval_support.hpp"
 #include "tools/eval/eval.hpp"
@@ -64,6 +67,27 @@ TEST_F(EvalWifi, EveryApHasARowAndEveryTestARun) {
     EXPECT_TRUE(e["wifi_config"]["test"].is_null());
     ASSERT_EQ(e["thesis"].size(), scenario_->thesis.size());
     for (const auto& r : e["thesis"]) EXPECT_NE(r["note"].get<std::string>().find("test "), std::string::npos);
+}
+
+// Every AP estimate, located or not: a located AP's seconds are among them
+// (no FTM, no stored map here), and it is scored as the thesis's table is.
+TEST_F(EvalWifi, EveryEstimateIsScoredBesideTheLocatedOnes) {
+    const json& e = *evaluation_;
+    std::vector<std::pair<std::string, const json*>> runs{{"main", &e}};
+    for (const auto& [n, t] : e["wifi_tests"].items()) runs.emplace_back("test " + n, &t);
+    for (const auto& [name, run] : runs) {
+        ASSERT_TRUE(run->contains("ap_estimates_overall")) << name;
+        const json& est = (*run)["ap_estimates_overall"];
+        const json& loc = (*run)["ap_overall"];
+        EXPECT_GE(est["samples"].get<int>(), loc["samples"].get<int>()) << name;
+        EXPECT_GE(est["located"].get<int>(), loc["located"].get<int>()) << name;
+        if (est["samples"].get<int>() > 0) {
+            EXPECT_TRUE(est["ap_error_mean_m"].is_number()) << name;
+        }
+        std::printf("%s: every estimate %s m over %d samples; located %s m over %d\n", name.c_str(),
+                    est["ap_error_mean_m"].dump().c_str(), est["samples"].get<int>(),
+                    loc["ap_error_mean_m"].dump().c_str(), loc["samples"].get<int>());
+    }
 }
 
 TEST_F(EvalWifi, ApsAreLocatedWithinALooseFactorOfTheBound) {

@@ -189,18 +189,21 @@ json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
             {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()}};
 }
 
-std::vector<ApSample> all_samples(const ReplayRun& run) {
+std::vector<ApSample> all_samples(const ReplayRun& run, std::vector<ApSample> DeviceRun::*which) {
     std::vector<ApSample> out;
-    for (const auto& d : run.devices) out.insert(out.end(), d.ap_samples.begin(), d.ap_samples.end());
+    for (const auto& d : run.devices) out.insert(out.end(), (d.*which).begin(), (d.*which).end());
     return out;
 }
 
-// The AP figures of one run: {"config", "ap_overall", "aps": [per AP]}.
+// The AP figures of one run: {"config", "ap_overall", "aps": [per AP],
+// "ap_estimates_overall" (every solved estimate, located or not)}.
 json ap_json(const Inputs& in, const ReplayRun& run, const ReplayOptions& r, std::optional<int> test) {
-    const ApMetrics m = ap_metrics(all_samples(run), in.aps, first_truth_ns(in));
+    const ApMetrics m = ap_metrics(all_samples(run, &DeviceRun::ap_samples), in.aps, first_truth_ns(in));
+    const ApMetrics e = ap_metrics(all_samples(run, &DeviceRun::ap_estimate_samples), in.aps, first_truth_ns(in));
     json rows = json::array();
     for (const auto& row : m.rows) rows.push_back(to_json(row));
-    return {{"config", wifi_config_json(r, test)}, {"ap_overall", to_json(m.overall)}, {"aps", rows}};
+    return {{"config", wifi_config_json(r, test)}, {"ap_overall", to_json(m.overall)}, {"aps", rows},
+            {"ap_estimates_overall", to_json(e.overall)}};
 }
 
 // One replay per Table 4-1 test the rows name (the primary run when it is that test).
@@ -250,6 +253,7 @@ json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
     const json primary_aps = ap_json(in, run, primary, options.wifi_test);
     out["wifi_config"] = primary_aps["config"];
     out["ap_overall"] = primary_aps["ap_overall"];
+    out["ap_estimates_overall"] = primary_aps["ap_estimates_overall"];
     out["aps"] = primary_aps["aps"];
     out["wifi_tests"] = wifi_tests_json(dir, in, options, primary_aps);
     out["thesis"] = in.scenario ? thesis_rows(in.scenario->thesis, out) : json::array();

@@ -25,8 +25,10 @@ struct EvalOptions {
 // by_module, by_zone, by_device (each {rmse_m, mean_m, std_m, cep50_m, cep95_m,
 // availability, ttff_s, crlb_rmse_m, crlb_ratio, nees, epochs}); by_module is
 // scored from every module's own fixes, the rest from the published ones;
-// wifi_config, ap_overall, aps (per AP), wifi_tests ({"N": {config, ap_overall,
-// aps}} for the Table 4-1 tests the thesis rows name), thesis, run, and with
+// wifi_config, ap_overall, ap_estimates_overall (every solved estimate, located
+// or not), aps (per AP), wifi_tests ({"N": {config, ap_overall,
+// ap_estimates_overall, aps}} for the Table 4-1 tests the thesis rows name),
+// thesis, run, and with
 // options.series:
 //   "series": {
 //     "devices": [{"id": "p0",

@@ -138,6 +138,19 @@ void note_heard(std::int64_t t, HeardBeacon heard, Device& d) {
     while (!d.beacons.empty() && d.beacons.front().t_rx_ns <= t - d.window_ns) d.beacons.pop_front();
 }
 
+// The TOA locators' current solutions, located or not (a stored position that
+// no window has solved yet is no estimate of the run's).
+void sample_estimates(std::int64_t t_utc_ns, Device& d, DeviceRun& run, const ReplayOptions& options) {
+    for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
+        const auto* locator = d.engine->wifi().locator(bssid);
+        if (locator == nullptr || !locator->solution().valid || locator->solution().reference_count == 0) continue;
+        ApSample s{run.id, t_utc_ns, bssid_text(bssid), locator->solution().ap_enu_m, std::nullopt};
+        const auto truth = options.ap_truth.find(s.bssid);
+        if (truth != options.ap_truth.end()) s.bound_m = locator->position_bound_m(truth->second);
+        run.ap_estimate_samples.push_back(std::move(s));
+    }
+}
+
 // Every whole UTC second the device's clock crosses: its engine's located APs.
 void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {
     const auto mapping = d.engine->clock_mapping(run.id);
@@ -159,6 +172,7 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
         }
         run.ap_samples.push_back(std::move(s));
     }
+    sample_estimates(second * hal::kNsPerSecond, d, run, options);
 }
 
 void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {

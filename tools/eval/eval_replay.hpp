@@ -36,6 +36,9 @@ struct DeviceRun {
     // contributes the published one, so by_module never loses a module.
     std::vector<FixRecord> module_fixes;
     std::vector<ApSample> ap_samples;      // located APs at each whole UTC second
+    // Every AP whose locator holds a solved position at each whole UTC second,
+    // located or not (the thesis's Table 4-1 scores every AP's estimate).
+    std::vector<ApSample> ap_estimate_samples;
     engine::EngineCounters counters;
     std::uint64_t measurements = 0;
     std::optional<std::int64_t> first_mono_ns;

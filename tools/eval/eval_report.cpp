@@ -104,6 +104,12 @@ void aps(std::string& out, const json& e) {
     if (e.contains("ap_overall")) ap_overall_row(out, "main", e["ap_overall"]);
     const json tests = e.value("wifi_tests", json::object());
     for (const auto& [n, t] : tests.items()) ap_overall_row(out, "test " + n, t["ap_overall"]);
+    if (!e.contains("ap_estimates_overall")) return;
+    add(out, "\nevery AP estimate, located or not (as the thesis's Table 4-1 counts)\n");
+    ap_overall_row(out, "main", e["ap_estimates_overall"]);
+    for (const auto& [n, t] : tests.items()) {
+        if (t.contains("ap_estimates_overall")) ap_overall_row(out, "test " + n, t["ap_estimates_overall"]);
+    }
 }
 
 }  // namespace
