@@ -159,6 +159,15 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
     const std::int64_t second = t_utc / hal::kNsPerSecond;
     if (d.last_second && second <= *d.last_second) return;
     d.last_second = second;
+    const std::size_t estimates_from = run.ap_estimate_samples.size();
+    sample_estimates(second * hal::kNsPerSecond, d, run, options);
+    // A TOA-located AP's bound is its estimate's: computed once.
+    const auto toa_bound = [&](const std::string& bssid, const engine::ApLocator& locator, const Eigen::Vector3d& truth) {
+        for (std::size_t i = estimates_from; i < run.ap_estimate_samples.size(); ++i) {
+            if (run.ap_estimate_samples[i].bssid == bssid) return run.ap_estimate_samples[i].bound_m;
+        }
+        return locator.position_bound_m(truth);
+    };
     for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
         if (!rec.location.valid) continue;
         ApSample s{run.id, second * hal::kNsPerSecond, bssid_text(bssid), rec.location.ap_enu_m, std::nullopt};
@@ -168,11 +177,10 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
         if (truth != options.ap_truth.end() && rec.location_source == engine::ApLocationSource::Ftm && ftm) {
             s.bound_m = ftm->position_bound_m(truth->second);
         } else if (truth != options.ap_truth.end() && locator != nullptr) {
-            s.bound_m = locator->position_bound_m(truth->second);
+            s.bound_m = toa_bound(s.bssid, *locator, truth->second);
         }
         run.ap_samples.push_back(std::move(s));
     }
-    sample_estimates(second * hal::kNsPerSecond, d, run, options);
 }
 
 void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {
