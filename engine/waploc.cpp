@@ -624,21 +624,21 @@ ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double
     const Line line = reference_line(positions);
     const std::vector<Eigen::Vector3d> starts = lm_starts(in, line, ap_up_m);
     std::vector<ApSolution> found;
-    std::vector<typename Problem<N>::Vec> states;
+    std::size_t best = 0;
+    typename Problem<N>::Vec best_x;  // the winner's full state, for the hand-on
     for (const auto& s0 : starts) {
         typename Problem<N>::Vec x;
         ApSolution s = solve_from<N>(pb, in, config, s0, x);
         if (!s.valid) continue;
+        if (found.empty() || s.cost < found[best].cost) {  // the first of equal costs wins
+            best = found.size();
+            best_x = x;
+        }
         found.push_back(std::move(s));
-        states.push_back(x);
     }
     if (found.empty()) return {};
-    const auto best = std::min_element(found.begin(), found.end(),
-                                       [](const ApSolution& a, const ApSolution& b) { return a.cost < b.cost; });
-    ApSolution out = *best;
-    if (config.clock_window_s > 0.0 && config.fix_error_correlation_s > 0.0) {
-        hand_on(pb, states[static_cast<std::size_t>(best - found.begin())], config, out);
-    }
+    ApSolution out = found[best];
+    if (config.clock_window_s > 0.0 && config.fix_error_correlation_s > 0.0) hand_on(pb, best_x, config, out);
     out.cross_spread_m = line.cross_spread_m;
     // Another start that ended outside the winner's 99 % ellipse (χ²₂ 9.21) is
     // a rival minimum, not the same valley: the gap between their costs says

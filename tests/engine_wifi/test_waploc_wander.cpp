@@ -224,13 +224,13 @@ TEST(WaplocWander, SlowlyDriftingFixErrorsAreNotCountedAsIndependent) {
 // their error with the next window's, so handing on the position alone counts
 // that error again in every window; the window hands on each device's fix
 // error with it (ApPositionPrior::fix_errors).
-double nees_with_clock_windows(double model_tau_s) {
+double nees_with_clock_windows() {
     return mean_nees(9000, true, [&](std::uint64_t seed) {
         WanderingAp w = with_drifting_fixes(seed);
         ApLocatorConfig cfg;
         cfg.max_references = 32;
         cfg.clock_window_s = 10.0;
-        cfg.fix_error_correlation_s = model_tau_s;
+        cfg.fix_error_correlation_s = 20.0;
         ApLocator loc(cfg);
         for (double t = 0.0; t < 150.0; t += 2.0) {
             for (int d = 0; d < 4; ++d) {
@@ -248,7 +248,7 @@ double nees_with_clock_windows(double model_tau_s) {
 // (fix_error_correlation_s = 0) 23.90. One run only: it is the slowest unit
 // test under ASan.
 TEST(WaplocWander, ClockWindowsHandOnTheFixErrorsWithThePosition) {
-    const double nees = nees_with_clock_windows(20.0);
+    const double nees = nees_with_clock_windows();
     std::printf("10 s clock windows, fix errors Gauss-Markov over 20 s: mean NEES %.2f\n", nees);
     ASSERT_GT(nees, 0.0);
     // Two degrees of freedom: 2 on average (40 trials: ±0.63 at 2σ).
