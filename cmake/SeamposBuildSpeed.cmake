@@ -147,6 +147,7 @@ set(SEAMPOS_UNITY_SKIP_FILES_BUILTIN
     # break the engine's batch.
     engine/ftm_locator.cpp
     engine/waploc.cpp
+    engine/waploc_problem.cpp
     engine/wifi_chain.cpp
     engine/wifi_chain_locate.cpp
     engine/wifi_chain_ftm.cpp

@@ -4,6 +4,7 @@ target_sources(seampos_engine PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/sync.cpp
     ${CMAKE_CURRENT_LIST_DIR}/locate_common.cpp
     ${CMAKE_CURRENT_LIST_DIR}/waploc.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/waploc_problem.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_chain.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_chain_locate.cpp
