@@ -342,8 +342,22 @@ std::vector<Eigen::Vector3d> ApLocator::reference_positions() const {
 bool ApLocator::window_solution_good() const {
     if (!solution_.valid || !solution_.converged || hal::to_ns(solution_.t0_utc) != t0_ns_) return false;
     if (prior_) return true;
+    if (!linear_over_uncertainty()) return false;
     return solution_.hdop <= config_.max_prior_hdop && solution_.rival_cost_gap >= config_.min_prior_rival_gap &&
            solution_.cross_spread_m >= config_.min_cross_spread_m;
+}
+
+// A Gaussian handed on is linearised at this solution: it stands for the
+// posterior only where the ranges are near linear over its 1σ ellipse. The
+// second-order range term there, σ_h²/(2·d) at the nearest reference's
+// distance d, must stay below the pseudoranges' own scatter (the residual
+// RMS): beside a single walk a window with σ_h of 5-30 m, 15-40 m from the
+// walk, handed on a prior that later windows could tighten but not move.
+bool ApLocator::linear_over_uncertainty() const {
+    double nearest_m = std::numeric_limits<double>::infinity();
+    for (const auto& r : refs_) nearest_m = std::min(nearest_m, (r.rx_enu_m - solution_.ap_enu_m).head<2>().norm());
+    const double var_h_m2 = solution_.cov_enu_m2(0, 0) + solution_.cov_enu_m2(1, 1);
+    return var_h_m2 / (2.0 * nearest_m) <= config_.max_prior_curvature * solution_.residual_rms_m;
 }
 
 void ApLocator::start_new_window() {
@@ -355,13 +369,18 @@ void ApLocator::start_new_window() {
     window_open_ = false;
 }
 
-// A window whose geometry is still poor (a short straight walk) stays open
-// longer rather than handing on a prior it cannot support.
+// A window whose solution cannot be handed on yet (a short straight walk)
+// stays open rather than handing on a prior it cannot support: with
+// replacement its references keep improving, and the offsets follow the
+// clock's wander however long it lasts. Keep-first's references never change,
+// so such a window restarts after max_window_factor × its length.
 void ApLocator::maybe_close_window(std::int64_t t_ns) {
     if (!window_open_ || config_.clock_window_s <= 0.0) return;
     const double age_s = hal::seconds_of(t_ns - t0_ns_);
     if (age_s <= config_.clock_window_s) return;
-    if (window_solution_good() || age_s > config_.clock_window_s * config_.max_window_factor) {
+    const bool stuck = config_.policy == ReferencePolicy::KeepFirst &&
+                       age_s > config_.clock_window_s * config_.max_window_factor;
+    if (window_solution_good() || stuck) {
         start_new_window();
     }
 }

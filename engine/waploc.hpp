@@ -57,8 +57,9 @@ struct ApLocatorConfig {
     double clock_window_s = 0.0;         // > 0: a fresh clock model every this many s (Tests 3-4: 10)
     double max_prior_hdop = 4.0;         // a window closes only with a solution this good
     double min_prior_rival_gap = 4.5;    // ... whose rival minima (the mirror) cost this much more
-    double min_cross_spread_m = 2.0;     // (and, without a prior, references this far off their line)...
-    double max_window_factor = 3.0;      // ...or once it is this many clock_window_s long
+    double min_cross_spread_m = 2.0;     // (and, without a prior, references this far off their line,
+    double max_prior_curvature = 1.0;    // and ranges near linear over its σ: σ_h²/(2·d) ≤ this × residual RMS)...
+    double max_window_factor = 3.0;      // ...or, keep-first only, once it is this many clock_window_s long
     bool allow_3d = false;               // solve the AP height too when the geometry allows
     double min_vertical_spread_m = 3.0;  // reference heights must span this for 3D
     double assumed_up_m = 0.0;           // 2D: AP height relative to the references' mean height
@@ -237,6 +238,7 @@ public:
 private:
     void maybe_close_window(std::int64_t t_ns);
     bool window_solution_good() const;
+    bool linear_over_uncertainty() const;
     bool place(const ApObservation& obs, const ApPseudorange& pr);
     bool offer_reference(ApReference ref);
     bool keep_first_declines(const ApReference& ref) const;

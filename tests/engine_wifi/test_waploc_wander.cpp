@@ -256,6 +256,40 @@ TEST(WaplocWander, ClockWindowsHandOnTheFixErrorsWithThePosition) {
     EXPECT_LT(nees, 3.0);
 }
 
+// One walker round the square with Table 4-1 test 4's locator (7 references
+// replaced by the bound, 10 s windows) and no prior. Each 10 s of walk is a
+// straight line, so the first window that can hand on a prior decides what
+// the chain keeps: without the linearity rule a window with σ_h of a few metres
+// 15-40 m from the walk handed on estimates 20-45 m off, and the windows
+// after it tightened them without moving them. Without the rule, with the forced
+// close of the old code (an experimental build) 0 of the 6 trials with σ_h ≤ 15 m
+// were within 3σ_h, 29-47 m off; with this code 10 of 10, 3-10 m off.
+TEST(WaplocWander, OneWalkersWindowsHandOnOnlyWhereTheRangesAreLinear) {
+    constexpr int kTrials = 10;
+    int confident = 0;
+    int honest = 0;
+    for (int i = 0; i < kTrials; ++i) {
+        WanderingAp w(100 + static_cast<std::uint64_t>(i));
+        w.fix_tau_s = 20.0;
+        w.fix_sigma_m = 1.5;
+        w.sigma_t_ns = 1.0;
+        ApLocator loc(engine::waploc_thesis_test(4).locator);
+        for (double t = 0.0; t < 320.0; t += 1.0) {
+            for (const auto& o : w.fix(on_square(t), t, 10)) loc.add_deferred(o);
+            loc.solve_pending();
+        }
+        const engine::ApSolution s = loc.solve_pending();
+        const double sigma_h = std::sqrt(s.cov_enu_m2(0, 0) + s.cov_enu_m2(1, 1));
+        const double err = (s.ap_enu_m - w.ap).head<2>().norm();
+        std::printf("trial %d: error %.2f m, σ_h %.2f m, prior %d\n", i, err, sigma_h, int(s.used_prior));
+        if (!s.valid || sigma_h > 15.0) continue;
+        ++confident;
+        if (err <= 3.0 * sigma_h) ++honest;
+    }
+    EXPECT_GE(confident, kTrials / 2);
+    EXPECT_GE(honest, confident * 8 / 10) << honest << " of " << confident;
+}
+
 TEST(WaplocWander, StraightWalkLeavesARivalMinimumThatBlocksLocation) {
     WanderingAp w(7);
     ApLocator loc;

@@ -101,11 +101,13 @@ TEST_F(EvalWifi, ApsAreLocatedWithinALooseFactorOfTheBound) {
     std::printf("table4-1 (2 phones, %.0f s): AP rmse %.3f m, crlb %.3f m, ratio %.3f, %d samples\n",
                 kDuration_s, rmse, crlb, o["ap_crlb_ratio"].get<double>(), o["samples"].get<int>());
     EXPECT_LE(rmse, 3.0 * crlb);
-    // Keep-first (test 1) may keep three positions too close to locate within
-    // max_located_sigma_m on this short two-phone walk; it must then say so.
+    // Keep-first (tests 1 and 3) may keep three positions too close to locate
+    // within max_located_sigma_m on this short two-phone walk (and test 3's
+    // windows then hand nothing on); it must then say so.
     for (const auto& r : (*evaluation_)["thesis"]) {
-        const bool test1 = r["label"].get<std::string>().find("test 1") != std::string::npos;
-        if (test1 && !r["ours"].is_number()) {
+        const auto& label = r["label"].get<std::string>();
+        const bool keep_first = label.find("test 1") != std::string::npos || label.find("test 3") != std::string::npos;
+        if (keep_first && !r["ours"].is_number()) {
             EXPECT_NE(r["note"].get<std::string>().find("no AP located"), std::string::npos) << r.dump();
         } else {
             EXPECT_TRUE(r["ours"].is_number()) << r.dump();
