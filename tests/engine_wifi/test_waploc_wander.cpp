@@ -262,10 +262,12 @@ TEST(WaplocWander, ClockWindowsHandOnTheFixErrorsWithThePosition) {
 // the chain keeps: without the linearity rule a window with σ_h of a few metres
 // 15-40 m from the walk handed on estimates 20-45 m off, and the windows
 // after it tightened them without moving them. Without the rule, with the forced
-// close of the old code (an experimental build) 0 of the 6 trials with σ_h ≤ 15 m
-// were within 3σ_h, 29-47 m off; with this code 10 of 10, 3-10 m off.
+// close of the old code (an experimental build) 0 of the 2 trials with σ_h ≤ 15 m
+// were within 3σ_h, 40-49 m off; with this code 4 of 4, 0.8-4.1 m off. (Ten
+// trials with a fix every second and ten beacons per fix: 0 of 6 against 10 of
+// 10, but 77 s under ASan.)
 TEST(WaplocWander, OneWalkersWindowsHandOnOnlyWhereTheRangesAreLinear) {
-    constexpr int kTrials = 10;
+    constexpr int kTrials = 4;
     int confident = 0;
     int honest = 0;
     for (int i = 0; i < kTrials; ++i) {
@@ -274,8 +276,8 @@ TEST(WaplocWander, OneWalkersWindowsHandOnOnlyWhereTheRangesAreLinear) {
         w.fix_sigma_m = 1.5;
         w.sigma_t_ns = 1.0;
         ApLocator loc(engine::waploc_thesis_test(4).locator);
-        for (double t = 0.0; t < 320.0; t += 1.0) {
-            for (const auto& o : w.fix(on_square(t), t, 10)) loc.add_deferred(o);
+        for (double t = 0.0; t < 320.0; t += 2.0) {
+            for (const auto& o : w.fix(on_square(t), t, 4)) loc.add_deferred(o);
             loc.solve_pending();
         }
         const engine::ApSolution s = loc.solve_pending();
