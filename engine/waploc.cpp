@@ -17,13 +17,7 @@ namespace seampos::engine {
 namespace {
 
 using waploc_detail::Problem;
-
-// The AP position of a state of either size, as 3D (2D: the fixed height).
-template <int N>
-Eigen::Vector3d ap_of(const Eigen::Matrix<double, N, 1>& x, double ap_up_m) {
-    if constexpr (N == 4) return {x(0), x(1), ap_up_m};
-    else return {x(0), x(1), x(2)};
-}
+using waploc_detail::ap_position;
 
 // Levenberg-Marquardt (Marquardt's diagonal scaling) on one loss; returns iterations.
 template <int N>
@@ -261,12 +255,12 @@ bool solvable(const ApSolveInput& in, bool three_d) {
 namespace waploc_model {
 
 double pseudorange(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m, double t_s) {
-    return (rx_m - ap_of<4>(x, ap_up_m)).norm() + x(2) + x(3) * t_s;
+    return (rx_m - ap_position<4>(x, ap_up_m)).norm() + x(2) + x(3) * t_s;
 }
 
 Eigen::RowVector4d jacobian(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m,
                             double t_s) {
-    const Eigen::Vector3d u = unit_from(ap_of<4>(x, ap_up_m), rx_m);
+    const Eigen::Vector3d u = unit_from(ap_position<4>(x, ap_up_m), rx_m);
     return {-u(0), -u(1), 1.0, t_s};
 }
 

@@ -16,6 +16,13 @@
 
 namespace seampos::engine::waploc_detail {
 
+// The AP position of a state of either size, as 3D (2D, N = 4: the fixed height).
+template <int N, typename State>
+Eigen::Vector3d ap_position(const State& x, double ap_up_m) {
+    if constexpr (N == 4) return {x(0), x(1), ap_up_m};
+    else return {x(0), x(1), x(2)};
+}
+
 // One window's weighted robust least-squares problem, 2D (N = 4: e, n, b0, b1)
 // or 3D (N = 5), plus one offset o_k per reference: the AP clock's wander off
 // the line b0 + b1·t at that reference's epoch plus the reference fix's error
@@ -86,10 +93,7 @@ struct Problem {
     double predict(const Vec& x, const Row& r) const {
         return (r.rx - ap_of(x)).norm() + x(N - 2) + x(N - 1) * r.t_s + x(N + r.ref);
     }
-    Eigen::Vector3d ap_of(const Vec& x) const {
-        if constexpr (N == 4) return {x(0), x(1), ap_up_m};
-        else return {x(0), x(1), x(2)};
-    }
+    Eigen::Vector3d ap_of(const Vec& x) const { return ap_position<N>(x, ap_up_m); }
     // Each reference's fix error seen along its line of sight: a_k = L_kᵀ·u_k.
     LosMat los(const Vec& x) const {
         const Eigen::Vector3d ap = ap_of(x);
