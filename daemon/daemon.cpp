@@ -39,33 +39,6 @@ const char* kind_name(hal::SourceEvent::Kind k) {
     return "unknown";
 }
 
-bool same_gnss_model(const engine::GnssErrorModel& a, const engine::GnssErrorModel& b) {
-    return a.uere_m == b.uere_m && a.uere_dgps_m == b.uere_dgps_m &&
-           a.default_hdop == b.default_hdop && a.vdop_over_hdop == b.vdop_over_hdop;
-}
-
-// The [time] keys a user can set (config.cpp); the rest of ClockMapperConfig is fixed.
-bool same_time_model(const engine::ClockMapperConfig& a, const engine::ClockMapperConfig& b) {
-    return a.labelling == b.labelling && a.pps_sigma_ns == b.pps_sigma_ns &&
-           a.nmea_latency_mean_ns == b.nmea_latency_mean_ns &&
-           a.nmea_latency_bias_sigma_ns == b.nmea_latency_bias_sigma_ns &&
-           a.nmea_latency_jitter_sigma_ns == b.nmea_latency_jitter_sigma_ns &&
-           a.gate_chi2 == b.gate_chi2 && a.noise.h0 == b.noise.h0 && a.noise.h_m2 == b.noise.h_m2;
-}
-
-// The [engine.wifi] keys a user can set (config.cpp).
-bool same_wifi_config(const engine::WifiChainConfig& a, const engine::WifiChainConfig& b) {
-    return a.enabled == b.enabled && a.rx_clock == b.rx_clock && a.kernel_rx_sigma_ns == b.kernel_rx_sigma_ns &&
-           a.max_locating_sigma_ns == b.max_locating_sigma_ns && a.max_reference_sigma_m == b.max_reference_sigma_m &&
-           a.max_fix_gap_s == b.max_fix_gap_s && a.max_ap_sigma_m == b.max_ap_sigma_m &&
-           a.min_position_aps == b.min_position_aps && a.position_interval_s == b.position_interval_s &&
-           a.position_window_s == b.position_window_s && a.gnss_fresh_s == b.gnss_fresh_s &&
-           a.share_observations == b.share_observations && a.locator.max_references == b.locator.max_references &&
-           a.locator.policy == b.locator.policy && a.locator.clock_window_s == b.locator.clock_window_s &&
-           a.locator.fix_error_correlation_s == b.locator.fix_error_correlation_s &&
-           a.locator.loss == b.locator.loss && a.sync.resync_interval_s == b.sync.resync_interval_s;
-}
-
 std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::WifiCounters& w) {
     return {{"beacons", w.beacons},
             {"beacons_unmapped", w.beacons_unmapped},
@@ -293,13 +266,9 @@ void Daemon::reload() {
     }
     spdlog::set_level(spdlog::level::from_str(next.daemon.log_level));
     server_.set_limits(limits_from(next.daemon));
-    const bool same_origin = (next.engine.origin.has_value() == config_.engine.origin.has_value()) &&
-                             (!next.engine.origin || (next.engine.origin->lat_deg == config_.engine.origin->lat_deg &&
-                                                      next.engine.origin->lon_deg == config_.engine.origin->lon_deg &&
-                                                      next.engine.origin->h_m == config_.engine.origin->h_m));
-    if (!same_origin || !same_gnss_model(next.engine.gnss, config_.engine.gnss) ||
-        !same_time_model(next.engine.time, config_.engine.time) ||
-        !same_wifi_config(next.engine.wifi, config_.engine.wifi)) {
+    // Every engine setting compares (defaulted ==), so no new key can be missed:
+    // build_config fills the keys a file leaves out the same way each time.
+    if (next.engine != config_.engine) {
         // What the old engine learnt about APs goes to the map first; the new
         // engine starts from the map as the process does at start-up.
         if (ap_map_) ap_map_->commit(*engine_);

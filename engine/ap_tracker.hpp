@@ -33,6 +33,8 @@ struct ApTrackerConfig {
     // so the filter starts no surer than this about the position (and the bias,
     // which moves with it); the filter then re-learns them with the wander modelled.
     double start_position_sigma_m = 5.0;
+
+    bool operator==(const ApTrackerConfig&) const = default;
 };
 
 struct ApTrackerCounters {

@@ -19,6 +19,8 @@ struct GnssErrorModel {
     double uere_dgps_m = 1.5;       // with differential corrections (GGA quality 2, 4, 5)
     double default_hdop = 2.0;      // when a fix arrives with no DOP at all
     double vdop_over_hdop = 1.7;    // when only HDOP is known
+
+    bool operator==(const GnssErrorModel&) const = default;
 };
 
 // The covariance (ENU, m^2) of a receiver fix per the model above.

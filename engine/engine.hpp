@@ -24,6 +24,8 @@ struct EngineConfig {
     GnssErrorModel gnss;
     ClockMapperConfig time;          // every device's monotonic → UTC mapper (docs/time.md)
     WifiChainConfig wifi;            // AP sync, AP location, WiFi positioning (docs/wifi-chain.md)
+
+    bool operator==(const EngineConfig&) const = default;
 };
 
 struct EngineCounters {

@@ -10,6 +10,8 @@ struct Geodetic {
     double lat_deg = 0.0;
     double lon_deg = 0.0;
     double h_m = 0.0;  // height above the WGS84 ellipsoid
+
+    bool operator==(const Geodetic&) const = default;
 };
 
 class LocalFrame {

@@ -64,6 +64,8 @@ struct FtmLocatorConfig {
     std::size_t min_located_references = 10;   // to count as located: a few fixes' errors averaged
     int max_iterations = 50;
     double tolerance_m = 1e-4;
+
+    bool operator==(const FtmLocatorConfig&) const = default;
 };
 
 struct FtmApSolution {

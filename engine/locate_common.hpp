@@ -22,6 +22,8 @@ enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
 struct RobustTuning {
     double huber_k = 1.345;   // 95 % efficiency under Gaussian noise
     double cauchy_c = 2.3849; // 95 % efficiency under Gaussian noise
+
+    bool operator==(const RobustTuning&) const = default;
 };
 
 // Unit vector from the AP to the receiver (∂‖rx − ap‖/∂ap = −los); zero when

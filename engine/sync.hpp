@@ -45,6 +45,8 @@ struct ApClockSyncConfig {
     double max_gap_s = 5.0;                  // longer without a beacon → restart the offset
     double resync_interval_s = 0.0;          // > 0: restart every this many s (thesis Tests 3-4: 10)
     std::size_t allan_samples = 4096;        // phase samples kept for the Allan report
+
+    bool operator==(const ApClockSyncConfig&) const = default;
 };
 
 // One beacon's timing, already in the right clock domains.

@@ -24,6 +24,8 @@ namespace seampos::engine {
 struct ClockNoise {
     double h0 = 2e-19;     // white frequency modulation: σ_y²(τ) = h0 / (2τ)
     double h_m2 = 2e-20;   // random-walk frequency modulation: σ_y²(τ) = (2π²/3)·h_m2·τ
+
+    bool operator==(const ClockNoise&) const = default;
 };
 
 // Which edge an NMEA time names.
@@ -51,6 +53,8 @@ struct ClockMapperConfig {
     int step_confirmations = 3;               // NMEA disagreements before a non-leap step
     double label_sigma_max_ns = 50e6;         // above this, edges are not labelled by prediction
     std::int64_t max_edge_pairing_ns = 1'000'000'000;  // NMEA ↔ edge distance for labelling
+
+    bool operator==(const ClockMapperConfig&) const = default;
 };
 
 enum class TimeQuality : std::uint8_t { Nmea, Pps };

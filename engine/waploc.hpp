@@ -77,6 +77,8 @@ struct ApLocatorConfig {
     double outlier_sigma = 3.0;          // |residual| above this many σ at the solution: outlier
     int max_iterations = 50;
     double tolerance_m = 1e-4;           // step size at convergence
+
+    bool operator==(const ApLocatorConfig&) const = default;
 };
 
 // Devices whose fix errors a window hands on to the next (the latest ones).

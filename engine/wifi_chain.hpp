@@ -50,6 +50,8 @@ struct WifiFtmConfig {
     double max_range_sigma_m = 5.0;           // a reported spread above this is rejected
     double max_range_m = 500.0;               // and so is a range beyond this (or below -5 m)
     std::size_t min_position_aps = 3;         // 4 when a common device bias must be estimated
+
+    bool operator==(const WifiFtmConfig&) const = default;
 };
 // ---- end FTM ----
 
@@ -88,6 +90,8 @@ struct WifiChainConfig {
     std::size_t lock_min_references = 5;      // ... (at most the locator's maximum) ...
     double lock_min_cross_spread_m = 5.0;     // ... and references well off one line (no mirror)
     WifiFtmConfig ftm;                        // FTM ranges (docs/wifi-ftm-engine.md)
+
+    bool operator==(const WifiChainConfig&) const = default;
 };
 
 // Whether a TOA solution counts as a location (AP map, socket, eval): valid,

@@ -37,6 +37,8 @@ struct WifiPositionConfig {
     double assumed_up_sigma_m = 3.0;    // reported as the up variance
     int max_iterations = 30;
     double tolerance_m = 1e-4;
+
+    bool operator==(const WifiPositionConfig&) const = default;
 };
 
 struct WifiPositionSolution {

@@ -259,10 +259,24 @@ TEST(Seamposd, SighupReloadsLogLevelAndErrorModel) {
     DaemonProcess d({"--config", cfg.string(), "--socket", sock.string()}, tmp.path / "log");
     Client c = Client::connect_unix(sock);
     ASSERT_GE(c.fd(), 0) << d.log();
-    std::ofstream(cfg) << "[daemon]\nlog_level = \"debug\"\n[engine.gnss]\nuere_m = 2.5\n";
+    // The log level alone: the engine (and what it learnt) stays.
+    std::ofstream(cfg) << "[daemon]\nlog_level = \"debug\"\n";
     d.signal(SIGHUP);
     EXPECT_TRUE(d.wait_for_log("configuration reloaded (log level debug)", 5s)) << d.log();
+    EXPECT_EQ(d.log().find("engine rebuilt"), std::string::npos) << d.log();
+    std::ofstream(cfg) << "[daemon]\nlog_level = \"info\"\n[engine.gnss]\nuere_m = 2.5\n";
+    d.signal(SIGHUP);
+    EXPECT_TRUE(d.wait_for_log("configuration reloaded (log level info)", 5s)) << d.log();
     EXPECT_TRUE(d.wait_for_log("engine rebuilt (uere_m 2.5)", 5s)) << d.log();
+    // Any engine key rebuilds it; the hand-written comparison before missed these.
+    std::ofstream(cfg) << "[daemon]\nlog_level = \"trace\"\n[engine.gnss]\nuere_m = 2.5\n"
+                          "[engine.wifi]\nmax_located_sigma_m = 8.0\nftm = false\n";
+    d.signal(SIGHUP);
+    EXPECT_TRUE(d.wait_for_log("configuration reloaded (log level trace)", 5s)) << d.log();
+    const std::string log = d.log();
+    const auto second = log.find("configuration reloaded (log level info)");
+    ASSERT_NE(second, std::string::npos) << log;
+    EXPECT_NE(log.find("engine rebuilt", second), std::string::npos) << log;
     // A broken file is refused and the daemon keeps running on the old settings.
     std::ofstream(cfg) << "[daemon]\nlog_level = \"shouty\"\n";
     d.signal(SIGHUP);
