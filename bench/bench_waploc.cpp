@@ -83,7 +83,7 @@ void BM_ApSolve(benchmark::State& state) {
     in.anchor_ns = loc.solution().bias_anchor_ns;
     for (auto _ : state) benchmark::DoNotOptimize(engine::solve_ap(in, cfg));
 }
-BENCHMARK(BM_ApSolve)->Arg(8)->Arg(32)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ApSolve)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 // Dynamic replacement's cost: with the set full (range(0) references on a
 // circle, solved), a fix at a new place is offered. add_deferred does not
@@ -109,7 +109,7 @@ void BM_ApReferenceOffer(benchmark::State& state) {
         state.SkipWithError("the offer did not reach dynamic replacement");
     }
 }
-BENCHMARK(BM_ApReferenceOffer)->Arg(8)->Arg(32)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ApReferenceOffer)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

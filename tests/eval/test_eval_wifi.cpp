@@ -122,5 +122,24 @@ TEST_F(EvalWifi, ReportShowsTheApTables) {
     EXPECT_NE(text.find(scenario_->aps[0].bssid), std::string::npos);
 }
 
+// --max-references sets the main run's locators only: the Table 4-1 test runs
+// keep their presets, even the one the main run is (it is replayed apart then).
+TEST(EvalWifiOptions, MaxReferencesOverridesTheMainRunOnly) {
+    test::EvalTempDir dir;
+    sim::Scenario s = short_table41();
+    s.duration_s = 20.0;
+    s.devices.resize(1);
+    sim::simulate(s, {}, dir.path() / "rec");
+    eval::EvalOptions options;
+    options.wifi_test = 2;
+    options.max_references = 4;
+    const json e = eval::evaluate_recording(dir.path() / "rec", options);
+    EXPECT_EQ(e["wifi_config"]["test"], 2);
+    EXPECT_EQ(e["wifi_config"]["max_references"], 4);
+    ASSERT_TRUE(e["wifi_tests"].contains("2"));
+    EXPECT_EQ(e["wifi_tests"]["2"]["config"]["max_references"], 7);
+    EXPECT_EQ(e["wifi_tests"]["1"]["config"]["max_references"], 3);
+}
+
 }  // namespace
 }  // namespace seampos

@@ -173,9 +173,10 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
     return false;
 }
 
-ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test) {
+ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test, bool primary) {
     ReplayOptions r;
     r.wifi = test ? engine::waploc_thesis_test(*test) : engine::WifiChainConfig{};
+    if (primary && options.max_references) r.wifi.locator.max_references = *options.max_references;
     r.ap_truth = in.noise.ap_truth;
     if (wants_known_aps(in, options) && in.manifest.origin) r.known_aps = in.aps;
     return r;
@@ -206,16 +207,17 @@ json ap_json(const Inputs& in, const ReplayRun& run, const ReplayOptions& r, std
             {"ap_estimates_overall", to_json(e.overall)}};
 }
 
-// One replay per Table 4-1 test the rows name (the primary run when it is that test).
+// One replay per Table 4-1 test the rows name (the primary run when it is that
+// test with nothing overridden).
 json wifi_tests_json(const fs::path& dir, const Inputs& in, const EvalOptions& options,
                      const json& primary_aps) {
     json out = json::object();
     for (int n : thesis_tests(in)) {
-        if (options.wifi_test == n) {
+        if (options.wifi_test == n && !options.max_references) {
             out[std::to_string(n)] = primary_aps;
             continue;
         }
-        const auto r = replay_options(in, options, n);
+        const auto r = replay_options(in, options, n, false);
         out[std::to_string(n)] = ap_json(in, replay_recording(dir, in.manifest, r), r, n);
     }
     return out;
@@ -238,7 +240,7 @@ json run_json(const Inputs& in, const ReplayRun& run, const ScoreCounts& counts,
 json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
     const auto wall0 = std::chrono::steady_clock::now();
     const Inputs in = read_inputs(dir);
-    const ReplayOptions primary = replay_options(in, options, options.wifi_test);
+    const ReplayOptions primary = replay_options(in, options, options.wifi_test, true);
     const ReplayRun run = replay_recording(dir, in.manifest, primary);
     NoiseModel noise = in.noise;
     noise.wifi_device_bias = primary.wifi.position.estimate_device_bias;

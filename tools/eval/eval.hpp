@@ -19,6 +19,9 @@ struct EvalOptions {
     // empty: the engine's default WiFi config.
     std::optional<int> wifi_test;
     bool known_aps = false;            // load aps.csv into every engine (also: "known AP" rows)
+    // The main run's reference positions per AP locator (3-32; empty: its
+    // config's). The Table 4-1 test runs keep their own (3 or 7).
+    std::optional<std::size_t> max_references;
 };
 
 // The evaluation as one JSON object. Keys (docs/eval.md): scenario, overall,

@@ -4,6 +4,7 @@
 #include <memory>
 #include <sstream>
 
+#include "engine/waploc.hpp"
 #include "tools/eval/eval.hpp"
 
 namespace seampos::tools {
@@ -17,6 +18,7 @@ struct EvalArgs {
     bool series = false;
     int wifi_test = 0;  // 0: the engine's default WiFi config
     bool known_aps = false;
+    std::size_t max_references = 0;  // 0: the config's
 };
 
 std::vector<std::string> split_modules(const std::string& list) {
@@ -35,6 +37,7 @@ int run_eval(const EvalArgs& args) {
     options.series = args.series;
     if (args.wifi_test != 0) options.wifi_test = args.wifi_test;
     options.known_aps = args.known_aps;
+    if (args.max_references != 0) options.max_references = args.max_references;
     const auto evaluation = eval::evaluate_recording(args.dir, options);
     if (args.json) {
         std::cout << evaluation.dump(2) << "\n";
@@ -60,6 +63,9 @@ Subcommand add_eval_command(CLI::App& app) {
         ->check(CLI::Range(1, 4));
     s.app->add_flag("--known-aps", args->known_aps,
                     "give every engine the true AP positions of aps.csv (thesis 3.5.2's known APs)");
+    s.app->add_option("--max-references", args->max_references,
+                      "reference positions per AP locator in the main run (3-32; the Table 4-1 test runs keep theirs)")
+        ->check(CLI::Range(3, static_cast<int>(engine::kMaxApReferences)));
     s.run = [args] { return run_eval(*args); };
     return s;
 }
