@@ -173,10 +173,9 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
     return false;
 }
 
-ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test, bool primary) {
+ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test) {
     ReplayOptions r;
     r.wifi = test ? engine::waploc_thesis_test(*test) : engine::WifiChainConfig{};
-    if (primary && options.max_references) r.wifi.locator.max_references = *options.max_references;
     r.ap_truth = in.noise.ap_truth;
     if (wants_known_aps(in, options) && in.manifest.origin) r.known_aps = in.aps;
     return r;
@@ -217,7 +216,7 @@ json wifi_tests_json(const fs::path& dir, const Inputs& in, const EvalOptions& o
             out[std::to_string(n)] = primary_aps;
             continue;
         }
-        const auto r = replay_options(in, options, n, false);
+        const auto r = replay_options(in, options, n);
         out[std::to_string(n)] = ap_json(in, replay_recording(dir, in.manifest, r), r, n);
     }
     return out;
@@ -240,7 +239,8 @@ json run_json(const Inputs& in, const ReplayRun& run, const ScoreCounts& counts,
 json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
     const auto wall0 = std::chrono::steady_clock::now();
     const Inputs in = read_inputs(dir);
-    const ReplayOptions primary = replay_options(in, options, options.wifi_test, true);
+    ReplayOptions primary = replay_options(in, options, options.wifi_test);
+    if (options.max_references) primary.wifi.locator.max_references = *options.max_references;
     const ReplayRun run = replay_recording(dir, in.manifest, primary);
     NoiseModel noise = in.noise;
     noise.wifi_device_bias = primary.wifi.position.estimate_device_bias;
