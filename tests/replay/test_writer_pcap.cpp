@@ -10,8 +10,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <random>
+#include <system_error>
 #include <thread>
 
 #include "drivers/replay/recording.hpp"
@@ -201,6 +203,18 @@ std::size_t whole_records_end(const std::string& bytes, std::size_t& records) {
     return at;
 }
 
+// Until the file holds more than its header (the child flushed once), or 20 s
+// have passed (a child that never writes fails the test's last check).
+void wait_for_first_flush(const std::filesystem::path& file) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (std::chrono::steady_clock::now() < deadline) {
+        std::error_code ec;
+        const auto size = std::filesystem::file_size(file, ec);
+        if (!ec && size > kPcapFileHeaderBytes) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+}
+
 TEST(WriterPcap, KilledWriterLeavesWholeRecordsUpToAPageCut) {
     std::mt19937 rng(5150);
     test::TempDir dir;
@@ -219,6 +233,10 @@ TEST(WriterPcap, KilledWriterLeavesWholeRecordsUpToAPageCut) {
                 if (i % 97 == 0) w.flush();
             }
         }
+        // The kill lands a random time after the child's first flush: under
+        // ASan on a loaded machine a fixed delay from fork() can come before
+        // the child has written anything at all.
+        wait_for_first_flush(folder / "d0/wifi.pcap");
         std::this_thread::sleep_for(kill_after);
         ::kill(pid, SIGKILL);
         int status = 0;
