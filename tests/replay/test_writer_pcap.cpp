@@ -243,6 +243,7 @@ TEST(WriterPcap, KilledWriterLeavesWholeRecordsUpToAPageCut) {
         ::waitpid(pid, &status, 0);
         ASSERT_TRUE(WIFSIGNALED(status)) << status;
         const auto file = folder / "d0/wifi.pcap";
+        // These two only when the wait above timed out (the last check then fails).
         if (!std::filesystem::exists(file)) continue;  // killed before the first record
         const std::string bytes = test::read_file(file);
         // Killed between creating the file and its header's one write(2): empty.
