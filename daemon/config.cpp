@@ -2,6 +2,7 @@
 // an error naming file:line and the dotted key, because a silently ignored
 // typo in a positioning daemon's config shows up much later as a wrong fix.
 #include "daemon/config.hpp"
+#include "daemon/ap_map.hpp"
 
 #include <toml++/toml.h>
 
@@ -150,6 +151,23 @@ std::optional<std::size_t> choice(TableReader& r, std::string_view key,
     r.fail(*n, key, "expected one of " + list);
 }
 
+// [engine.wifi] keys for APs whose clocks are disciplined to UTC.
+void read_synced_aps(TableReader& r, engine::SyncedApClocks& s) {
+    r.number("synced_ap_sigma_ns", s.offset_sigma_ns, 0.0, 1e6);
+    r.number("synced_ap_rate_sigma_ppb", s.rate_sigma_ppb, 1e-6, 1e6);
+    r.number("synced_ap_correlation_s", s.correlation_s, 0.0, 86400.0);
+    const toml::node* n = r.take("synced_aps");
+    if (n == nullptr) return;
+    const toml::array* list = n->as_array();
+    if (list == nullptr) r.fail(*n, "synced_aps", "expected an array of BSSIDs (\"aa:bb:cc:dd:ee:ff\")");
+    s.bssids.clear();
+    for (const toml::node& item : *list) {
+        const auto bssid = item.is_string() ? parse_bssid(item.as_string()->get()) : std::nullopt;
+        if (!bssid) r.fail(item, "synced_aps", "expected a BSSID such as \"aa:bb:cc:dd:ee:ff\"");
+        s.bssids.push_back(*bssid);
+    }
+}
+
 // [engine.wifi]: the WiFi chain (engine/wifi_chain.hpp). thesis_test is read
 // first, so the keys written beside it refine the preset instead of being
 // overwritten by it whatever their order in the file.
@@ -192,6 +210,7 @@ void read_wifi(TableReader r, engine::WifiChainConfig& w) {
     constexpr std::array<engine::RobustLoss, 3> kLossValues{engine::RobustLoss::None, engine::RobustLoss::Huber,
                                                             engine::RobustLoss::Cauchy};
     if (const auto i = choice(r, "loss", kLosses)) w.locator.loss = kLossValues.at(*i);
+    read_synced_aps(r, w.synced_aps);
     r.finish();
 }
 

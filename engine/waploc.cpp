@@ -241,11 +241,12 @@ bool wants_3d(const ApSolveInput& in, const ApLocatorConfig& config) {
 
 // Enough independent equations: without a position prior, more than 2
 // references (2D; 3 for 3D) and a pseudorange per unknown, one fewer with a
-// drift prior; with a position prior one reference suffices.
+// drift prior and one fewer with an offset prior; with a position prior one
+// reference suffices.
 bool solvable(const ApSolveInput& in, bool three_d) {
     std::size_t m = 0;
     for (const auto& r : in.references) m += r.pseudoranges.size();
-    const std::size_t unknowns = (three_d ? 5 : 4) - (in.drift ? 1 : 0);
+    const std::size_t unknowns = (three_d ? 5 : 4) - (in.drift ? 1 : 0) - (has_offset_prior(in.offset) ? 1 : 0);
     if (in.prior) return !in.references.empty() && m + 2 >= unknowns;
     return in.references.size() >= (three_d ? 4u : 3u) && m >= unknowns;
 }
@@ -507,6 +508,7 @@ ApSolveInput ApLocator::window_input() const {
     in.anchor_ns = anchor_ns_;
     in.prior = prior_;
     in.drift = drift_prior_;
+    in.offset = offset_prior_;
     return in;
 }
 

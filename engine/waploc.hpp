@@ -192,12 +192,28 @@ struct ApDriftPrior {
     double sigma_mps = 0.0;
 };
 
+// A prior on the AP clock's offset from UTC, for an AP whose clock is set to
+// UTC (PTP or GNSS at the AP). correlation_s = 0: set once, UTC − AP clock =
+// utc_minus_ap_ns ± sigma_ns at the window's start, the oscillator wandering
+// freely after (the offsets' random walk). correlation_s > 0: held by a servo,
+// the departure from utc_minus_ap_ns is stationary, Gauss-Markov with this σ
+// and time constant; the line b0 + b1·t is then known and the offsets carry
+// the whole clock error (docs/waploc.md "UTC-synced AP clocks").
+struct ApOffsetPrior {
+    double utc_minus_ap_ns = 0.0;
+    double sigma_ns = 0.0;  // ≤ 0: no prior
+    double correlation_s = 0.0;
+};
+inline bool has_offset_prior(const std::optional<ApOffsetPrior>& p) { return p && p->sigma_ns > 0.0; }
+inline bool held_clock(const std::optional<ApOffsetPrior>& p) { return has_offset_prior(p) && p->correlation_s > 0.0; }
+
 struct ApSolveInput {
     std::vector<ApReference> references;
     hal::UtcTime t0_utc;                    // the window's epoch (t in b1·(t − t0))
     std::int64_t anchor_ns = 0;             // the window's anchor of T_rx − t_tx
     std::optional<ApPositionPrior> prior;
     std::optional<ApDriftPrior> drift;
+    std::optional<ApOffsetPrior> offset;
     std::optional<Eigen::Vector3d> initial_ap_m;  // else the references' centroid
     bool explore_starts = true;             // LM also from both sides of the walk, near and far
 };
@@ -221,6 +237,15 @@ public:
     // used in the current and later windows until cleared.
     void set_drift_prior(double b1_mps, double sigma_mps);
     void clear_drift_prior() { drift_prior_.reset(); }
+    // A prior on the clock's offset from UTC (a UTC-disciplined AP), used in
+    // the current and later windows until cleared.
+    void set_offset_prior(const ApOffsetPrior& prior) { offset_prior_ = prior; }
+    void clear_offset_prior() { offset_prior_.reset(); }
+    // The open window's anchor of T_rx − t_tx (its first observation's), if a
+    // window is open: how far the AP clock is from UTC, propagation included.
+    std::optional<std::int64_t> window_anchor_ns() const {
+        return window_open_ ? std::optional<std::int64_t>(anchor_ns_) : std::nullopt;
+    }
     void start_new_window();  // on demand (e.g. a requested AP re-sync)
     // A known position (e.g. a stored map entry) as the prior of the current and
     // later windows; the solution reports it until a window solves.
@@ -255,6 +280,7 @@ private:
     std::vector<ApReference> refs_;
     std::optional<ApPositionPrior> prior_;
     std::optional<ApDriftPrior> drift_prior_;
+    std::optional<ApOffsetPrior> offset_prior_;
     bool window_open_ = false;
     std::int64_t t0_ns_ = 0;
     std::int64_t anchor_ns_ = 0;

@@ -13,6 +13,11 @@ namespace seampos::engine::waploc_detail {
 
 namespace {
 
+// A servo-held clock's line b0 + b1·t is UTC itself: known to these σ (m,
+// m/s), not exactly, so the normal equations stay well conditioned.
+constexpr double kKnownClockSigmaM = 0.01;
+constexpr double kKnownClockRateSigmaMps = 1e-3;
+
 // A reference's epoch: its fix's, else the mean time of its pseudoranges.
 std::int64_t reference_epoch_ns(const ApReference& ref) {
     if (ref.epoch_utc_ns) return *ref.epoch_utc_ns;
@@ -51,6 +56,47 @@ typename Problem<N>::RefMat clock_offsets_cov(const std::vector<std::int64_t>& e
         }
     }
     return c;
+}
+
+// A servo-held clock (ApOffsetPrior::correlation_s > 0): its departure from
+// UTC is Gauss-Markov, Cov(o_j, o_k) = σ²·exp(−|t_j − t_k|/τ), in m².
+template <int N>
+typename Problem<N>::RefMat held_clock_offsets_cov(const std::vector<std::int64_t>& epochs, double sigma_m, double tau_s) {
+    const auto k = static_cast<Eigen::Index>(epochs.size());
+    typename Problem<N>::RefMat c(k, k);
+    for (Eigen::Index i = 0; i < k; ++i) {
+        for (Eigen::Index j = 0; j < k; ++j) {
+            const double dt = std::abs(hal::seconds_of(epochs[static_cast<std::size_t>(i)] - epochs[static_cast<std::size_t>(j)]));
+            c(i, j) = sigma_m * sigma_m * std::exp(-dt / tau_s);
+        }
+    }
+    return c;
+}
+
+// The clock's change between a pseudorange and its reference's epoch, near_s
+// apart (variance, m²): white FM's random walk, or a held clock's
+// Gauss-Markov increment 2σ²(1 − exp(−near/τ)).
+double row_wander_m2(const ApSolveInput& in, const ApLocatorConfig& config, double near_s) {
+    if (held_clock(in.offset)) {
+        const double sigma_m = in.offset->sigma_ns * kMPerNs;
+        return 2.0 * sigma_m * sigma_m * -std::expm1(-near_s / in.offset->correlation_s);
+    }
+    return config.clock.h0 / 2.0 * kSpeedOfLightMps * kSpeedOfLightMps * near_s;
+}
+
+// b0 = c·(UTC − AP clock − anchor) at t0 (the window's coordinates). A held
+// clock's line is UTC itself (its error is in the offsets): b0 and b1 known.
+template <int N>
+void add_offset_prior(Problem<N>& pb, const ApSolveInput& in) {
+    if (!has_offset_prior(in.offset)) return;
+    const bool held = held_clock(in.offset);
+    const double sigma_m = held ? kKnownClockSigmaM : in.offset->sigma_ns * kMPerNs;
+    pb.prior_info(N - 2, N - 2) = 1.0 / (sigma_m * sigma_m);
+    pb.prior_mean(N - 2) = (in.offset->utc_minus_ap_ns - static_cast<double>(in.anchor_ns)) * kMPerNs;
+    if (held) {
+        pb.prior_info(N - 1, N - 1) = 1.0 / (kKnownClockRateSigmaMps * kKnownClockRateSigmaMps);
+        pb.prior_mean(N - 1) = 0.0;
+    }
 }
 
 // L with L·Lᵀ = cov; the square root of the diagonal when cov is not positive definite.
@@ -181,8 +227,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     pb.ap_up_m = ap_up_m;
     std::vector<std::int64_t> epochs;
     // Within a reference's span (its pseudoranges lie around the fix) the clock
-    // wanders too: white FM's phase variance grows as h0/2 per second.
-    const double wander_m2_per_s = config.clock.h0 / 2.0 * kSpeedOfLightMps * kSpeedOfLightMps;
+    // wanders too (row_wander_m2).
     std::vector<std::string_view> devices;
     for (const auto& ref : in.references) {
         const std::int64_t epoch = reference_epoch_ns(ref);
@@ -192,10 +237,11 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         for (const auto& pr : ref.pseudoranges) {
             const double near_s = std::abs(hal::seconds_of(pr.t_rx_ns - epoch));
             pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, hal::seconds_of(pr.t_rx_ns - hal::to_ns(in.t0_utc)),
-                               pr.p_rel_m, pr.timing_var_m2 + wander_m2_per_s * near_s, k});
+                               pr.p_rel_m, pr.timing_var_m2 + row_wander_m2(in, config, near_s), k});
         }
     }
-    pb.clock_cov = clock_offsets_cov<N>(epochs, config.clock);
+    pb.clock_cov = held_clock(in.offset) ? held_clock_offsets_cov<N>(epochs, in.offset->sigma_ns * kMPerNs, in.offset->correlation_s)
+                        : clock_offsets_cov<N>(epochs, config.clock);
     if (config.fix_error_correlation_s > 0.0) pb.fix_rho = fix_error_rho<N>(pb.refs, config.fix_error_correlation_s);
     const bool carried = in.prior && !in.prior->fix_errors.empty() && config.fix_error_correlation_s > 0.0;
     if (carried) add_carried_fix_errors(pb, *in.prior, devices, config.fix_error_correlation_s);
@@ -211,6 +257,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         pb.prior_info(N - 1, N - 1) = 1.0 / (in.drift->sigma_mps * in.drift->sigma_mps);
         pb.prior_mean(N - 1) = in.drift->b1_mps;
     }
+    add_offset_prior(pb, in);
     return pb;
 }
 

@@ -55,6 +55,24 @@ struct WifiFtmConfig {
 };
 // ---- end FTM ----
 
+// APs whose clocks are set to UTC (PTP or GNSS at the AP; the thesis's §4.5.3
+// WAPs "synchronised based on GNSS time"): waploc then takes their clock's
+// offset from UTC as known to offset_sigma_ns instead of estimating it from
+// nothing (engine/waploc ApOffsetPrior, docs/waploc.md).
+struct SyncedApClocks {
+    double offset_sigma_ns = 0.0;         // 0: no AP is taken as synced
+    // 0: set once, then free-running (rate known to rate_sigma_ppb); > 0: held
+    // by a servo, its error Gauss-Markov with this time constant.
+    double correlation_s = 0.0;
+    double rate_sigma_ppb = 1.0;
+    std::vector<hal::MacAddress> bssids;  // empty: every AP
+    // An AP whose T_rx − t_tx is further than this from 0 is not on UTC,
+    // whatever the configuration says: no prior, counted (synced_contradicted).
+    double max_offset_ns = 100e3;
+
+    bool operator==(const SyncedApClocks&) const = default;
+};
+
 struct WifiChainConfig {
     bool enabled = true;
     ApClockSyncConfig sync;
@@ -90,6 +108,7 @@ struct WifiChainConfig {
     std::size_t lock_min_references = 5;      // ... (at most the locator's maximum) ...
     double lock_min_cross_spread_m = 5.0;     // ... and references well off one line (no mirror)
     WifiFtmConfig ftm;                        // FTM ranges (docs/wifi-ftm-engine.md)
+    SyncedApClocks synced_aps;                // UTC-disciplined AP clocks as priors
 
     bool operator==(const WifiChainConfig&) const = default;
 };
@@ -128,6 +147,7 @@ struct ApRecord {
     // `location` holds beacon TOA (waploc, or a stored entry) or the FTM position.
     std::optional<FtmApSolution> ftm;
     ApLocationSource location_source = ApLocationSource::BeaconToa;
+    bool synced_contradicted = false;         // configured as UTC-synced, but its clock is far from UTC
 };
 
 // An AP from a stored map: WGS84, so it does not depend on the local frame of
@@ -160,6 +180,7 @@ struct WifiCounters {
     std::uint64_t tracker_updates = 0;
     std::uint64_t tracker_gated = 0;
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
+    std::uint64_t synced_contradicted = 0;    // APs configured as synced whose clock is not near UTC
 };
 
 // ---- FTM counters ----
@@ -254,6 +275,8 @@ private:
                               const TimedFix& after) const;
     void locate(const hal::MacAddress& bssid, const ApObservation& obs);
     void apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locator) const;
+    bool configured_synced(const hal::MacAddress& bssid) const;
+    void apply_clock_priors(const hal::MacAddress& bssid, ApLocator& locator);
     void solve_changed();
     void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, std::int64_t t_ns);
     bool tracking(const hal::MacAddress& bssid) const;

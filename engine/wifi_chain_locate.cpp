@@ -115,6 +115,35 @@ void WifiChain::apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locat
     locator.set_drift_prior(b1, sigma);
 }
 
+bool WifiChain::configured_synced(const hal::MacAddress& bssid) const {
+    const auto& s = config_.synced_aps;
+    if (s.offset_sigma_ns <= 0.0) return false;
+    return s.bssids.empty() || std::find(s.bssids.begin(), s.bssids.end(), bssid) != s.bssids.end();
+}
+
+// A UTC-synced AP: its clock's offset and rate from UTC are known to the
+// discipline's σ. The first T_rx − t_tx of a window holds that offset plus
+// the propagation (microseconds at most), so a clock milliseconds or days off
+// UTC is not synced, whatever the configuration says: it is counted and
+// located as any other AP.
+void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& locator) {
+    ApRecord& rec = records_[bssid];
+    if (configured_synced(bssid) && !rec.synced_contradicted) {
+        const auto anchor = locator.window_anchor_ns();
+        const auto& s = config_.synced_aps;
+        if (!anchor || std::abs(static_cast<double>(*anchor)) <= s.max_offset_ns) {
+            locator.set_offset_prior({0.0, s.offset_sigma_ns, s.correlation_s});
+            locator.set_drift_prior(0.0, s.rate_sigma_ppb * 1e-9 * kSpeedOfLightMps);
+            return;
+        }
+        rec.synced_contradicted = true;
+        ++counters_.synced_contradicted;
+        locator.clear_offset_prior();
+        locator.clear_drift_prior();
+    }
+    apply_drift_prior(bssid, locator);
+}
+
 void WifiChain::solve_changed() {
     for (auto it = pending_solve_.begin(); it != pending_solve_.end();) {
         if (tracking(it->first)) {
@@ -122,7 +151,7 @@ void WifiChain::solve_changed() {
             continue;
         }
         ApLocator& locator = locators_.at(it->first);
-        apply_drift_prior(it->first, locator);
+        apply_clock_priors(it->first, locator);
         const ApSolution before = locator.solution();
         const ApSolution& after = locator.solve_pending();
         ApRecord& rec = records_[it->first];

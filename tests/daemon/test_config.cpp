@@ -186,6 +186,10 @@ clock_window_s = 20.0
 fix_error_correlation_s = 45.0
 resync_interval_s = 30.0
 loss = "huber"
+synced_ap_sigma_ns = 20.0
+synced_ap_correlation_s = 60.0
+synced_ap_rate_sigma_ppb = 0.5
+synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
 )", "test.toml");
     const auto& w = c.engine.wifi;
     EXPECT_EQ(c.daemon.ap_map, "/tmp/somewhere/apmap.sqlite");
@@ -205,6 +209,16 @@ loss = "huber"
     EXPECT_DOUBLE_EQ(w.locator.fix_error_correlation_s, 45.0);
     EXPECT_DOUBLE_EQ(w.sync.resync_interval_s, 30.0);
     EXPECT_EQ(w.locator.loss, seampos::engine::RobustLoss::Huber);
+    EXPECT_DOUBLE_EQ(w.synced_aps.offset_sigma_ns, 20.0);
+    EXPECT_DOUBLE_EQ(w.synced_aps.correlation_s, 60.0);
+    EXPECT_DOUBLE_EQ(w.synced_aps.rate_sigma_ppb, 0.5);
+    const std::vector<seampos::hal::MacAddress> bssids{{0x02, 0x5e, 0xa0, 0x01, 0x00, 0x02},
+                                                       {0xaa, 0xbb, 0xcc, 0xdd, 0xee, 0xff}};
+    EXPECT_EQ(w.synced_aps.bssids, bssids);
+    for (const char* bad : {"synced_aps = [\"02:5E:A0:01:00\"]", "synced_aps = \"02:5E:A0:01:00:02\"",
+                            "synced_aps = [7]", "synced_ap_sigma_ns = -1"}) {
+        EXPECT_THROW(parse_config(std::string("[engine.wifi]\n") + bad + "\n", "t.toml"), ConfigError) << bad;
+    }
 }
 
 TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
@@ -227,6 +241,7 @@ TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
     EXPECT_DOUBLE_EQ(c.engine.wifi.locator.fix_error_correlation_s, w.locator.fix_error_correlation_s);
     EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, w.sync.resync_interval_s);
     EXPECT_DOUBLE_EQ(c.engine.wifi.gnss_fresh_s, w.gnss_fresh_s);
+    EXPECT_EQ(c.engine.wifi.synced_aps, w.synced_aps);
 }
 
 TEST(ConfigWifi, ThesisTestIsAPresetTheOtherKeysRefine) {

@@ -13,11 +13,14 @@
 
 #include "engine/sync.hpp"
 #include "engine/waploc.hpp"
+#include "tests/engine_wifi/square_walk.hpp"
 #include "engine/wifi_chain.hpp"
 
 namespace {
 
 using namespace seampos;
+using test::nees_2d;
+using test::on_square;
 using engine::ApLocator;
 using engine::ApLocatorConfig;
 using engine::ApObservation;
@@ -82,16 +85,8 @@ struct WanderingAp {
     }
 };
 
-// A walk at 1 m/s round the 80 m square the AP stands in, a reference every
-// 8 s (30 references over 240 s, so the clock wanders ~10 m between the first and last).
-Eigen::Vector3d on_square(double t_s) {
-    const double s = std::fmod(t_s, 320.0);
-    const int side = static_cast<int>(s / 80.0);
-    const double f = s - side * 80.0;
-    const Eigen::Vector3d corners[4] = {{-40, -40, 1.5}, {40, -40, 1.5}, {40, 40, 1.5}, {-40, 40, 1.5}};
-    return corners[side] + (corners[(side + 1) % 4] - corners[side]) * (f / 80.0);
-}
-
+// The square walk (on_square), a reference every 8 s (30 references over
+// 240 s, so the clock wanders ~10 m between the first and last).
 engine::ApSolution solve_square_walk(std::uint64_t seed, const engine::ClockNoise& model) {
     WanderingAp w(seed);
     ApLocatorConfig cfg;
@@ -104,10 +99,6 @@ engine::ApSolution solve_square_walk(std::uint64_t seed, const engine::ClockNois
     return loc.solve_pending();
 }
 
-double nees_2d(const engine::ApSolution& s, const Eigen::Vector3d& truth) {
-    const Eigen::Vector2d e = (s.ap_enu_m - truth).head<2>();
-    return e.dot(s.cov_enu_m2.topLeftCorner<2, 2>().ldlt().solve(e));
-}
 
 TEST(WaplocWander, OffsetStatesKeepTheCovarianceHonestWhereALineIsOverconfident) {
     const Eigen::Vector3d truth = WanderingAp(0).ap;

@@ -49,6 +49,7 @@ struct Walk {
     std::normal_distribution<double> n01{0.0, 1.0};
     engine::ClockMapping mapping;
     engine::LocalFrame frame{engine::Geodetic{52.0, -1.0, 100.0}};
+    bool utc_clocks = false;  // the APs' clocks read UTC (no offset, no rate error)
 
     Walk() {
         mapping.quality = engine::TimeQuality::Pps;
@@ -71,7 +72,7 @@ struct Walk {
         const std::int64_t t_tx_utc = kUtc0Ns + std::llround(t_s * 1e9);
         const double range = (position(t_s) - aps[ap]).norm();
         const std::int64_t t_rx_utc = t_tx_utc + std::llround(range / kC * 1e9 + 3.0 * n01(rng));
-        b.tx_time_ap_ns = t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
+        b.tx_time_ap_ns = utc_clocks ? t_tx_utc : t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
         b.tsf_us = static_cast<std::uint64_t>(*b.tx_time_ap_ns / 1000);
         b.t_rx = hal::mono_from_ns(t_rx_utc - mapping.offset_ns + 60'000);  // kernel: 60 us later
         if (with_timestamp) {
@@ -145,6 +146,53 @@ TEST(WifiChain, LocatesApsAndPositionsFromThem) {
     // Records changed since a revision: all four, and none after the latest.
     EXPECT_EQ(chain.changed_since(0).size(), 4u);
     EXPECT_TRUE(chain.changed_since(chain.revision()).empty());
+}
+
+// APs configured as UTC-synced: on clocks that are, the offset prior locates
+// more of them from a 160 s walk (two sides of the square); on clocks 777 s off
+// UTC the configuration is contradicted, counted once per AP, and the APs are
+// located exactly as without it.
+TEST(WifiChain, SyncedApClocksArePriorsOnlyWhereTheClocksAreNearUtc) {
+    engine::WifiChainConfig synced;
+    synced.synced_aps.offset_sigma_ns = 6.0;
+    const auto located = [](const WifiChain& chain, const Walk& w) {
+        std::size_t n = 0, i = 0;
+        for (const auto& [bssid, rec] : chain.aps()) {
+            if (rec.location.valid) {
+                EXPECT_LT((rec.location.ap_enu_m - w.aps[i]).head<2>().norm(), 5.0) << i;
+                ++n;
+            }
+            ++i;
+        }
+        return n;
+    };
+    Walk on_utc, on_utc_again;
+    on_utc.utc_clocks = on_utc_again.utc_clocks = true;
+    WifiChain with_prior(synced), without(engine::WifiChainConfig{});
+    on_utc.run(with_prior, 160.0);
+    on_utc_again.run(without, 160.0);
+    EXPECT_EQ(with_prior.counters().synced_contradicted, 0u);
+    const std::size_t n_with = located(with_prior, on_utc);
+    EXPECT_GE(n_with, 3u);
+    EXPECT_GT(n_with, located(without, on_utc_again));
+
+    Walk free_a, free_b;
+    engine::WifiChainConfig one = synced;
+    one.synced_aps.bssids = {{0x02, 0x5e, 0xa0, 0x01, 0x00, 0x02}};
+    WifiChain contradicted(synced), listed(one), plain(engine::WifiChainConfig{});
+    Walk free_c;
+    free_a.run(contradicted, 100.0);
+    free_b.run(plain, 100.0);
+    free_c.run(listed, 100.0);
+    EXPECT_EQ(contradicted.counters().synced_contradicted, 4u);
+    EXPECT_EQ(listed.counters().synced_contradicted, 1u);
+    for (const auto& [bssid, rec] : contradicted.aps()) {
+        EXPECT_TRUE(rec.synced_contradicted);
+        EXPECT_EQ(rec.location.valid, plain.aps().at(bssid).location.valid);
+        if (rec.location.valid) {
+            EXPECT_EQ(rec.location.ap_enu_m, plain.aps().at(bssid).location.ap_enu_m);
+        }
+    }
 }
 
 TEST(WifiChain, KernelTimeSyncsButLocatesNothing) {

@@ -141,5 +141,26 @@ TEST(EvalWifiOptions, MaxReferencesOverridesTheMainRunOnly) {
     EXPECT_EQ(e["wifi_tests"]["1"]["config"]["max_references"], 3);
 }
 
+// A scenario whose AP clocks are set to UTC configures the engine as their
+// owner would: the setting's error with the white-FM wander until the next
+// setting (6 ns and 7.28 ns at 10 s), and the resync interval as the time constant.
+TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
+    test::EvalTempDir dir;
+    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
+    s.duration_s = 20.0;
+    sim::simulate(s, {}, dir.path() / "rec");
+    const json e = eval::evaluate_recording(dir.path() / "rec", {});
+    const double want = std::hypot(6.0, std::sqrt(1.06e-17 / 2.0 * 10.0) * 1e9);
+    EXPECT_NEAR(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6);
+    for (const char* t : {"3", "4"}) {
+        ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
+        EXPECT_NEAR(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6) << t;
+    }
+}
+
+TEST_F(EvalWifi, FreeRunningApClocksAreNotTakenAsSynced) {
+    EXPECT_EQ((*evaluation_)["wifi_config"]["synced_ap_sigma_ns"].get<double>(), 0.0);
+}
+
 }  // namespace
 }  // namespace seampos

@@ -178,6 +178,46 @@ TEST(ApClock, ReadsOffsetPlusRateAndInvertsToTheNanosecond) {
     EXPECT_EQ(e.read_ns(33'000'000'017), d.read_ns(33'000'000'017));
 }
 
+// A synced clock reads UTC, each setting N(0, σ) off, and between settings
+// only its drift since that setting: no rate error however large the spec's ppm.
+TEST(ApClock, SyncedClockReadsUtcPlusTheSettingErrorAndTheDriftSinceIt) {
+    constexpr std::int64_t kUtc0 = 1'428'912'000'000'000'000;  // 2015-04-13T08:00:00Z
+    constexpr std::int64_t kSecond = 1'000'000'000;
+    ClockNoiseH quiet;
+    quiet.scale = 0.0;
+    Rng rng = make_rng(1, "apclock", 0);
+    const ApClock exact = ApClock::synced(kUtc0, 0.0, 0.0, quiet, 0.1024, 60 * kSecond, rng);
+    EXPECT_EQ(exact.offset_ppm(), 0.0);
+    for (const std::int64_t t : {std::int64_t{0}, 7 * kSecond, 59 * kSecond}) EXPECT_EQ(exact.read_ns(t), kUtc0 + t);
+    // Settings every 10 s, 50 ns off each: constant within a setting, new after it.
+    Rng rng2 = make_rng(1, "apclock", 1);
+    const ApClock stepped = ApClock::synced(kUtc0, 10.0, 50.0, quiet, 0.1024, 60 * kSecond, rng2);
+    const auto error_ns = [&](std::int64_t t) { return static_cast<double>(stepped.read_ns(t) - kUtc0 - t); };
+    std::vector<double> settings;
+    for (int k = 0; k < 5; ++k) {
+        const std::int64_t start = k * 10 * kSecond + kSecond;  // clear of the one-step ramp
+        EXPECT_NEAR(error_ns(start), error_ns(start + 8 * kSecond), 1.0) << k;
+        settings.push_back(error_ns(start));
+    }
+    double spread = 0.0;
+    for (double e : settings) spread = std::max(spread, std::abs(e - settings.front()));
+    EXPECT_GT(spread, 5.0);  // drawn afresh, not one offset for the run
+    // With noise: each setting starts the drift again from the setting error.
+    ClockNoiseH noisy;
+    noisy.scale = 1e-7;
+    noisy.h0 = 1.06e-10;
+    Rng rng3 = make_rng(1, "apclock", 2);
+    const ApClock held = ApClock::synced(kUtc0, 10.0, 0.0, noisy, 0.1024, 60 * kSecond, rng3);
+    for (int k = 0; k < 5; ++k) {
+        const std::int64_t grid = std::llround(k * 98 * 0.1024e9);  // 98 = round(10 s / 102.4 ms) steps
+        EXPECT_NEAR(held.drift_ns(grid), 0.0, 1e-6) << k;  // set exactly at each setting's grid point
+    }
+    EXPECT_NE(held.drift_ns(5 * kSecond), 0.0);
+    for (const std::int64_t t : {1'234'567'891LL, 33'000'000'017LL}) {
+        EXPECT_NEAR(static_cast<double>(held.true_from_clock_ns(held.read_ns(t)) - t), 0.0, 1.0) << t;
+    }
+}
+
 TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     EXPECT_FALSE(parse_wifi_spec(nullptr, "s.toml").enabled);
     const auto t = toml::parse(R"(
@@ -187,6 +227,9 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
         hm1 = 5e-20
         clock_noise_scale = 0.5
         channel_access = false
+        ap_clock = "synced"
+        ap_resync_s = 10
+        ap_sync_sigma_ns = 6
         [channel_freq_mhz]
         6 = 2437.0
     )");
@@ -199,6 +242,9 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     EXPECT_EQ(s.clock_noise.h0, ClockNoiseH{}.h0);
     EXPECT_EQ(s.clock_noise.scale, 0.5);
     EXPECT_FALSE(s.channel_access);
+    EXPECT_EQ(s.ap_clock, "synced");
+    EXPECT_EQ(s.ap_resync_s, 10.0);
+    EXPECT_EQ(s.ap_sync_sigma_ns, 6.0);
     EXPECT_EQ(s.channel_freq_mhz.at(6), 2437.0);
     const auto expect_error = [](const char* text, const std::string& key) {
         const auto bad = toml::parse(text);
@@ -212,6 +258,8 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     expect_error("sensitivty_dbm = -80", "sensitivty_dbm");
     expect_error("time_reference = \"ntp\"", "time_reference");
     expect_error("h0 = -1.0", "h0");
+    expect_error("ap_clock = \"gps\"", "ap_clock");
+    expect_error("ap_sync_sigma_ns = -1", "ap_sync_sigma_ns");
     expect_error("[channel_freq_mhz]\nsix = 2437.0", "channel_freq_mhz.six");
 }
 

@@ -1,6 +1,7 @@
 // evaluate_recording: replay, score, group, and assemble the JSON of eval.hpp.
 #include "tools/eval/eval.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -173,9 +174,23 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
     return false;
 }
 
+// A scenario whose AP clocks are synced to UTC is a deployment whose owner
+// knows it: the engine is configured with the discipline's σ (each setting's
+// error, and the white-FM wander until the next) and, when the clocks are set
+// again and again, its time constant (docs/eval.md).
+engine::SyncedApClocks synced_aps_of(const sim::Scenario& s) {
+    engine::SyncedApClocks out;
+    if (s.wifi.ap_clock != "synced") return out;
+    const double wander_s2 = s.wifi.clock_noise.h0 * s.wifi.clock_noise.scale / 2.0 * s.wifi.ap_resync_s;
+    out.offset_sigma_ns = std::max(1.0, std::hypot(s.wifi.ap_sync_sigma_ns, std::sqrt(wander_s2) * 1e9));
+    out.correlation_s = s.wifi.ap_resync_s;
+    return out;
+}
+
 ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test) {
     ReplayOptions r;
     r.wifi = test ? engine::waploc_thesis_test(*test) : engine::WifiChainConfig{};
+    if (in.scenario) r.wifi.synced_aps = synced_aps_of(*in.scenario);
     r.ap_truth = in.noise.ap_truth;
     if (wants_known_aps(in, options) && in.manifest.origin) r.known_aps = in.aps;
     return r;
@@ -186,7 +201,8 @@ json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
     return {{"test", test ? json(*test) : json(nullptr)},
             {"policy", l.policy == engine::ReferencePolicy::KeepFirst ? "keep-first" : "replace-by-hdop"},
             {"max_references", l.max_references}, {"clock_window_s", l.clock_window_s},
-            {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()}};
+            {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()},
+            {"synced_ap_sigma_ns", r.wifi.synced_aps.offset_sigma_ns}};
 }
 
 std::vector<ApSample> all_samples(const ReplayRun& run, std::vector<ApSample> DeviceRun::*which) {

@@ -145,6 +145,21 @@ ApClock::ApClock(double offset_ppm, std::int64_t start_ns, const ClockNoiseH& h,
     for (double& v : drift_ns_) v = (v - x0) * 1e9;
 }
 
+ApClock ApClock::synced(std::int64_t utc_start_ns, double resync_s, double sync_sigma_ns, const ClockNoiseH& h,
+                        double step_s, std::int64_t duration_ns, Rng& rng) {
+    ApClock clock(0.0, utc_start_ns, h, step_s, duration_ns, rng);
+    std::vector<double>& d = clock.drift_ns_;
+    // Grid points per setting (at least one, so each setting holds for a step).
+    const std::size_t per = resync_s > 0.0 ? std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(resync_s / step_s)))
+                                           : d.size();
+    for (std::size_t k0 = 0; k0 < d.size(); k0 += per) {
+        const double setting_error_ns = sync_sigma_ns * standard_normal(rng);
+        const double at_setting = d[k0];
+        for (std::size_t k = k0; k < std::min(d.size(), k0 + per); ++k) d[k] = d[k] - at_setting + setting_error_ns;
+    }
+    return clock;
+}
+
 double ApClock::drift_ns(std::int64_t t_ns) const {
     const double pos = static_cast<double>(t_ns) / step_ns_;
     if (pos <= 0.0) return drift_ns_.front();

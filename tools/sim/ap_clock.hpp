@@ -38,6 +38,11 @@ public:
     // every beacon sees fresh noise; fh = 1 / (2 step_s)).
     ApClock(double offset_ppm, std::int64_t start_ns, const ClockNoiseH& h, double step_s,
             std::int64_t duration_ns, Rng& rng);
+    // A clock set to UTC (utc_start_ns at t = 0) at t = 0 and every resync_s (0: once),
+    // each time N(0, sync_sigma_ns) off, with no rate error: between settings only the
+    // drift runs, counted from the setting. A setting takes effect over one grid step.
+    static ApClock synced(std::int64_t utc_start_ns, double resync_s, double sync_sigma_ns, const ClockNoiseH& h,
+                          double step_s, std::int64_t duration_ns, Rng& rng);
 
     // The AP's clock reading (ns; TSF = this / 1000) at true time t_ns.
     std::int64_t read_ns(std::int64_t t_ns) const;

@@ -83,10 +83,15 @@ SimAp WifiSimulator::make_ap(std::size_t index) const {
     }
     Rng rng = make_rng(world_.seed(), "apclock", index);
     // The TSF counts from the AP's power-up: any time in the last tsf_start_max_s.
-    const auto tsf_start_us = static_cast<std::int64_t>(uniform01(rng) * spec.tsf_start_max_s * 1e6);
+    auto tsf_start_us = static_cast<std::int64_t>(uniform01(rng) * spec.tsf_start_max_s * 1e6);
     const double step_s = ap.beacon_interval_tu * 1024e-6;
-    ApClock clock(ap.clock_offset_ppm, tsf_start_us * 1000, spec.clock_noise, step_s,
-                  world_.duration_ns() + kClockMarginNs, rng);
+    const std::int64_t span_ns = world_.duration_ns() + kClockMarginNs;
+    const bool synced = spec.ap_clock == "synced";
+    // A synced AP's clock (and so its TSF) reads UTC.
+    if (synced) tsf_start_us = world_.utc_ns(0) / 1000;
+    ApClock clock = synced ? ApClock::synced(world_.utc_ns(0), spec.ap_resync_s, spec.ap_sync_sigma_ns,
+                                             spec.clock_noise, step_s, span_ns, rng)
+                           : ApClock(ap.clock_offset_ppm, tsf_start_us * 1000, spec.clock_noise, step_s, span_ns, rng);
     SimAp out{ap, bssid, ap_freq_mhz(spec, ap, index), tsf_start_us, std::move(clock), {}};
     Rng access = make_rng(world_.seed(), "apbeacon", index);
     out.beacons = beacon_schedule(out, spec, world_.duration_ns(), access);
@@ -201,7 +206,7 @@ StreamWritten WifiSimulator::write_aps_csv(const std::filesystem::path& file) co
         char row[256];
         std::snprintf(row, sizeof row, ",%.3f,%.3f,%.3f,%d,%d,%.1f,%d,%.6g,%lld\n", ap.spec.position_m.x(),
                       ap.spec.position_m.y(), ap.spec.position_m.z(), ap.spec.channel, ap.freq_mhz,
-                      ap.spec.tx_power_dbm, ap.spec.beacon_interval_tu, ap.spec.clock_offset_ppm,
+                      ap.spec.tx_power_dbm, ap.spec.beacon_interval_tu, ap.clock.offset_ppm(),
                       static_cast<long long>(ap.tsf_start_us));
         text += ap.spec.bssid + "," + ap.spec.ssid + row;
     }

@@ -33,6 +33,13 @@ struct WifiSpec {
     double network_time_sigma_ns = 58.7;   // with network time (§3.5.2: 17.6 m / c)
     ClockNoiseH clock_noise;               // AP clock drift (DWC, eq 3.3)
     double tsf_start_max_s = 86400.0 * 30; // AP TSF at scenario start: uniform in [0, this)
+    // The AP clocks' relation to UTC (docs/sim-wifi.md "Synced AP clocks"). "free": each
+    // counts from its own power-up at its clock_offset_ppm. "synced": set to UTC at t = 0
+    // and every ap_resync_s (0: at the start only), rate error removed, each setting off by
+    // N(0, ap_sync_sigma_ns); the DWC noise runs between settings (thesis §4.5.3).
+    std::string ap_clock = "free";
+    double ap_resync_s = 0.0;
+    double ap_sync_sigma_ns = 0.0;
     double host_latency_us = 45.0;         // pcap time after the end of the frame: |N(0, this)|
     bool channel_access = true;            // DIFS + random backoff before each beacon (802.11b DCF)
     std::map<int, double> channel_freq_mhz;  // overrides of the standard channel -> MHz plan

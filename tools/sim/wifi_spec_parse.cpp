@@ -71,6 +71,11 @@ WifiSpec parse_wifi_spec(const toml::table* table, const std::string& where) {
     r.number("network_time_sigma_ns", spec.network_time_sigma_ns, 0.0, 1e9);
     parse_clock_noise(r, spec.clock_noise);
     r.number("tsf_start_max_s", spec.tsf_start_max_s, 0.0, 1e7);
+    if (r.str("ap_clock", spec.ap_clock) && spec.ap_clock != "free" && spec.ap_clock != "synced") {
+        r.fail("ap_clock", "expected \"free\" or \"synced\"");
+    }
+    r.number("ap_resync_s", spec.ap_resync_s, 0.0, 1e7);
+    r.number("ap_sync_sigma_ns", spec.ap_sync_sigma_ns, 0.0, 1e6);
     r.number("host_latency_us", spec.host_latency_us, 0.0, 1e6);
     r.boolean("channel_access", spec.channel_access);
     parse_channel_plan(r, spec.channel_freq_mhz);
