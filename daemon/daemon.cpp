@@ -55,7 +55,8 @@ std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::W
             {"locations_withdrawn", w.locations_withdrawn},
             {"tracker_updates", w.tracker_updates},
             {"tracker_gated", w.tracker_gated},
-            {"tracks_lost", w.tracks_lost}};
+            {"tracks_lost", w.tracks_lost},
+            {"synced_contradicted", w.synced_contradicted}};
 }
 
 // An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).
