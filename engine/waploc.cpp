@@ -303,6 +303,10 @@ ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
     out.bias_anchor_ns = in.anchor_ns;
     out.reference_count = in.references.size();
     out.used_prior = in.prior.has_value();
+    if (held_clock(in.offset)) {
+        const double sigma_m = in.offset->sigma_ns * kMPerNs;
+        out.clock_error_var_m2 = sigma_m * sigma_m;
+    }
     std::vector<Eigen::Vector3d> pos;
     for (const auto& r : in.references) pos.push_back(r.rx_enu_m);
     out.hdop = waploc_hdop(pos, out.ap_enu_m);

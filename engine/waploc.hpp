@@ -121,6 +121,9 @@ struct ApSolution {
     std::int64_t bias_anchor_ns = 0;
     double b0_m = 0.0;
     double b1_mps = 0.0;
+    // A servo-held clock's error about that line (its Gauss-Markov variance),
+    // which a range from this fit must add; 0 otherwise.
+    double clock_error_var_m2 = 0.0;
     double hdop = 0.0;                   // geometry only: unit-σ (HᵀH)⁻¹, H rows [losᵀ(e,n), 1]
     double residual_rms_m = 0.0;         // unweighted, all pseudoranges of the window
     std::size_t reference_count = 0;

@@ -79,7 +79,7 @@ std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApSol
     const double dt_s = static_cast<double>(hal::to_ns(beacon.t_rx_utc) - hal::to_ns(ap.t0_utc)) * 1e-9;
     const double bias_m = ap.b0_m + ap.b1_mps * dt_s;
     const Eigen::Vector2d j(1.0, dt_s);
-    const double bias_var = j.dot(ap.cov_state.bottomRightCorner<2, 2>() * j);
+    const double bias_var = j.dot(ap.cov_state.bottomRightCorner<2, 2>() * j) + ap.clock_error_var_m2;
     const double tx = beacon.tx_sigma_ns.value_or(1.0);
     const double timing_var = (beacon.t_rx_sigma_ns * beacon.t_rx_sigma_ns + tx * tx) * kMPerNs * kMPerNs;
     const double range = corrected_ns(beacon, ap.bias_anchor_ns, 0.0) * kMPerNs - bias_m;

@@ -10,6 +10,7 @@
 
 #include "engine/sync.hpp"
 #include "engine/waploc.hpp"
+#include "engine/wifi_position.hpp"
 #include "tests/engine_wifi/square_walk.hpp"
 
 namespace {
@@ -149,6 +150,25 @@ TEST(WaplocSynced, AServoHeldClockIsGaussMarkovInTheOffsets) {
     EXPECT_LT(held.nees, 3.5);
     EXPECT_GT(as_once.nees, 2.0 * held.nees);
     EXPECT_LT(held.bound_m, free.bound_m);
+}
+
+// A range from a held clock's fit carries the clock's own error (the line
+// b0 + b1·t is known to centimetres, the clock about it is not).
+TEST(WaplocSynced, RangesFromAHeldClocksFitCarryItsError) {
+    SyncedAp w(7, 30.0, 10.0);
+    const Trial t = walk(w, ApOffsetPrior{0.0, 30.0, 10.0}, 1e-9 * kC);
+    ASSERT_TRUE(t.solution.valid);
+    const double sigma_m = 30.0 * engine::kMPerNs;
+    EXPECT_DOUBLE_EQ(t.solution.clock_error_var_m2, sigma_m * sigma_m);
+    engine::BeaconTiming b;
+    b.t_rx_utc = hal::utc_from_ns(kUtc0Ns + 100'000'000'000);
+    b.t_tx_ap_ns = kUtc0Ns + 100'000'000'000 - 100;
+    b.t_rx_sigma_ns = 6.0;
+    const auto r = engine::synced_range(b, t.solution);
+    ASSERT_TRUE(r);
+    EXPECT_GT(r->range_sigma_m, sigma_m);
+    SyncedAp once(7, 6.0, 0.0);
+    EXPECT_EQ(walk(once, ApOffsetPrior{0.0, 6.0, 0.0}, 1e-9 * kC).solution.clock_error_var_m2, 0.0);
 }
 
 }  // namespace
