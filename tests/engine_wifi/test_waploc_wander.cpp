@@ -70,16 +70,9 @@ struct WanderingAp {
             const double t = t_s + 0.1 * (k - n / 2);
             const std::int64_t t_ns = kUtc0Ns + std::llround(t * 1e9);
             const double prop_ns = (rx - ap).norm() / kC * 1e9;
-            ApObservation o;
-            o.device = device;
-            o.t_tx_ap_ns = t_ns - kThetaNs - std::llround(step_clock(t));
-            o.t_rx_utc = hal::utc_from_ns(t_ns + std::llround(prop_ns + sigma_t_ns * n01(rng)));
-            o.t_rx_sigma_ns = sigma_t_ns;
-            o.tx_sigma_ns = 0.0;
-            o.rx_enu_m = rx + err;
-            o.rx_cov_enu_m2 = Eigen::Matrix3d::Identity() * fix_sigma_m * fix_sigma_m;
-            o.reference_utc_ns = epoch;
-            out.push_back(o);
+            const std::int64_t t_tx = t_ns - kThetaNs - std::llround(step_clock(t));  // before the receive noise
+            const std::int64_t t_rx = t_ns + std::llround(prop_ns + sigma_t_ns * n01(rng));
+            out.push_back(test::beacon_observation(device, t_tx, t_rx, sigma_t_ns, rx + err, fix_sigma_m, epoch));
         }
         return out;
     }
