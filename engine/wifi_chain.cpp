@@ -152,10 +152,10 @@ void WifiChain::update_sync(const hal::MacAddress& bssid, const DeviceState& dev
 void WifiChain::remember_range(const hal::MacAddress& bssid, DeviceState& dev, const BeaconTiming& timing,
                                bool common_clock) {
     if (!located_for_use(bssid) || timing.t_rx_sigma_ns > config_.max_locating_sigma_ns) return;
+    std::optional<ApRangeInput> range = held_utc_range(bssid, timing);
     const ApRecord& rec = records_.at(bssid);
-    std::optional<ApRangeInput> range;
     const auto sync = syncs_.find(bssid);
-    if (sync != syncs_.end()) {
+    if (!range && sync != syncs_.end()) {
         if (auto state = sync->second.state(); state && !state->includes_propagation) {
             range = synced_range(timing, *state, config_.sync.noise, rec.location.ap_enu_m,
                                  rec.location.cov_enu_m2);

@@ -181,6 +181,7 @@ struct WifiCounters {
     std::uint64_t tracker_gated = 0;
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
     std::uint64_t synced_contradicted = 0;    // APs configured as synced whose clock is not near UTC
+    std::uint64_t utc_clock_ranges = 0;       // positioning ranges from a servo-held AP clock taken as UTC
 };
 
 // ---- FTM counters ----
@@ -276,6 +277,7 @@ private:
     void locate(const hal::MacAddress& bssid, const ApObservation& obs);
     void apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locator) const;
     bool configured_synced(const hal::MacAddress& bssid) const;
+    std::optional<ApRangeInput> held_utc_range(const hal::MacAddress& bssid, const BeaconTiming& timing);
     void apply_clock_priors(const hal::MacAddress& bssid, ApLocator& locator);
     void solve_changed();
     void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, std::int64_t t_ns);

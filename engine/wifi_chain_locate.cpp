@@ -121,6 +121,26 @@ bool WifiChain::configured_synced(const hal::MacAddress& bssid) const {
     return s.bssids.empty() || std::find(s.bssids.begin(), s.bssids.end(), bssid) != s.bssids.end();
 }
 
+// A servo-held UTC clock (correlation_s > 0) is UTC to its σ at every
+// moment, so a range needs no offset estimate: an AP from the map that this
+// device never heard outdoors, or one heard only deep indoors long after its
+// sync state went stale, still ranges to σ. A clock set once drifts from its
+// setting unobserved, so it ranges through engine/sync or waploc's fit.
+std::optional<ApRangeInput> WifiChain::held_utc_range(const hal::MacAddress& bssid, const BeaconTiming& timing) {
+    const auto& s = config_.synced_aps;
+    if (s.correlation_s <= 0.0 || !configured_synced(bssid)) return std::nullopt;
+    ApRecord& rec = records_.at(bssid);
+    if (rec.synced_contradicted) return std::nullopt;
+    const double rx_minus_tx_ns = static_cast<double>(hal::to_ns(timing.t_rx_utc) - timing.t_tx_ap_ns);
+    if (std::abs(rx_minus_tx_ns) > s.max_offset_ns) {
+        rec.synced_contradicted = true;
+        ++counters_.synced_contradicted;
+        return std::nullopt;
+    }
+    ++counters_.utc_clock_ranges;
+    return utc_clock_range(timing, s.offset_sigma_ns, rec.location.ap_enu_m, rec.location.cov_enu_m2);
+}
+
 // A UTC-synced AP: its clock's offset and rate from UTC are known to the
 // discipline's σ. The first T_rx − t_tx of a window holds that offset plus
 // the propagation (microseconds at most), so a clock milliseconds or days off

@@ -74,6 +74,13 @@ std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApClo
                         std::sqrt(var_ns2) * kMPerNs};
 }
 
+ApRangeInput utc_clock_range(const BeaconTiming& beacon, double offset_sigma_ns, const Eigen::Vector3d& ap_enu_m,
+                             const Eigen::Matrix3d& ap_cov_enu_m2) {
+    const double tx = beacon.tx_sigma_ns.value_or(1.0);
+    const double var_ns2 = beacon.t_rx_sigma_ns * beacon.t_rx_sigma_ns + tx * tx + offset_sigma_ns * offset_sigma_ns;
+    return ApRangeInput{ap_enu_m, ap_cov_enu_m2, corrected_ns(beacon, 0, 0.0) * kMPerNs, std::sqrt(var_ns2) * kMPerNs};
+}
+
 std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApSolution& ap) {
     if (!ap.valid) return std::nullopt;
     const double dt_s = static_cast<double>(hal::to_ns(beacon.t_rx_utc) - hal::to_ns(ap.t0_utc)) * 1e-9;

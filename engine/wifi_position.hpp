@@ -30,6 +30,10 @@ std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApClo
                                          const Eigen::Matrix3d& ap_cov_enu_m2);
 // The same from waploc's fitted clock (b0 + b1·(t − t0)); σ from its covariance.
 std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApSolution& ap);
+// The same from an AP whose clock a servo holds on UTC to offset_sigma_ns
+// (PTP or its own GNSS): its transmit time is UTC, so nothing is estimated.
+ApRangeInput utc_clock_range(const BeaconTiming& beacon, double offset_sigma_ns, const Eigen::Vector3d& ap_enu_m,
+                             const Eigen::Matrix3d& ap_cov_enu_m2);
 
 struct WifiPositionConfig {
     bool estimate_device_bias = false;  // true when the device time is not GNSS-disciplined

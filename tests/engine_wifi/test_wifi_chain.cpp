@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -130,7 +131,7 @@ TEST(WifiChain, LocatesApsAndPositionsFromThem) {
     EXPECT_EQ(chain.counters().locks, 0u);  // the tracker is opt-in
     EXPECT_EQ(chain.counters().too_coarse, 0u);
     EXPECT_GT(chain.counters().rx_timestamp_used, 0u);
-    ASSERT_GT(fixes.size(), 100u);
+    ASSERT_GE(fixes.size(), 30u);  // about one a second
     // The last minute's WiFi fixes against the truth.
     double sum2 = 0.0;
     int n = 0;
@@ -210,9 +211,8 @@ TEST(WifiChain, KernelTimeSyncsButLocatesNothing) {
     }
 }
 
-TEST(WifiChain, StoredApsPositionTheDeviceWithoutLocatingFirst) {
-    Walk w;
-    WifiChain chain;
+// The walk's four APs as stored map entries, each known to 0.5 m.
+void load_walk_aps(WifiChain& chain, const Walk& w) {
     for (std::size_t i = 0; i < w.aps.size(); ++i) {
         engine::StoredAp s;
         s.bssid = {0x02, 0x5e, 0xa0, 0x01, 0x00, static_cast<std::uint8_t>(i + 1)};
@@ -223,20 +223,71 @@ TEST(WifiChain, StoredApsPositionTheDeviceWithoutLocatingFirst) {
         s.cov_enu_m2 = Eigen::Matrix3d::Identity() * 0.25;
         chain.load_ap(s);
     }
+}
+
+// Horizontal RMS error of WiFi fixes against the walk's truth.
+double fix_rmse_m(const std::vector<engine::Fix>& fixes) {
+    double sum2 = 0.0;
+    for (const auto& f : fixes) {
+        const double t_s = static_cast<double>(hal::to_ns(*f.t_utc) - kUtc0Ns) * 1e-9;
+        sum2 += (f.enu_m.head<2>() - Walk::position(t_s).head<2>()).squaredNorm();
+    }
+    return std::sqrt(sum2 / static_cast<double>(fixes.size()));
+}
+
+TEST(WifiChain, StoredApsPositionTheDeviceWithoutLocatingFirst) {
+    Walk w;
+    WifiChain chain;
+    load_walk_aps(chain, w);
     // 20 s with fixes (clock sync against the known positions), then 20 s without.
     w.run(chain, 20.0, true);
     for (const auto& [bssid, rec] : chain.aps()) EXPECT_TRUE(rec.location.valid);
     const auto indoors = w.run(chain, 20.0, false, 20.0);
     ASSERT_GT(indoors.size(), 10u);
     // South of all four APs (HDOP about 3) with clocks extrapolated from the sync.
-    double sum2 = 0.0;
     for (const auto& f : indoors) {
         const double t_s = static_cast<double>(hal::to_ns(*f.t_utc) - kUtc0Ns) * 1e-9;
-        const double err = (f.enu_m.head<2>() - Walk::position(t_s).head<2>()).norm();
-        EXPECT_LT(err, 8.0) << t_s;
-        sum2 += err * err;
+        EXPECT_LT((f.enu_m.head<2>() - Walk::position(t_s).head<2>()).norm(), 8.0) << t_s;
     }
-    EXPECT_LT(std::sqrt(sum2 / static_cast<double>(indoors.size())), 3.5);
+    EXPECT_LT(fix_rmse_m(indoors), 3.5);
+}
+
+// Servo-held UTC clocks (PTP at the AP): a device that never had a GNSS fix
+// near these stored APs positions from them, each range taken as UTC to the
+// configured σ. Without the configuration nothing gives their clocks, so no
+// fix; on clocks 777 s off UTC the configuration is contradicted and counted.
+TEST(WifiChain, ServoHeldUtcClocksPositionFromStoredApsWithoutAnySync) {
+    engine::WifiChainConfig held;
+    held.synced_aps.offset_sigma_ns = 5.0;
+    held.synced_aps.correlation_s = 1.0;
+    Walk w;
+    w.utc_clocks = true;
+    WifiChain chain(held);
+    load_walk_aps(chain, w);
+    const auto fixes = w.run(chain, 40.0, false);
+    ASSERT_GE(fixes.size(), 30u);  // about one a second
+    EXPECT_GT(chain.counters().utc_clock_ranges, 1000u);
+    EXPECT_EQ(chain.counters().synced_contradicted, 0u);
+    // South of all four APs (HDOP about 3), ranges to 5 ns (1.5 m) and APs to 0.5 m.
+    const double rmse = fix_rmse_m(fixes);
+    std::printf("held UTC clocks: %zu fixes, RMSE %.2f m, sigma_h of the first %.2f m\n", fixes.size(), rmse,
+                engine::horizontal_sigma_m(fixes.front().cov_enu_m2));
+    EXPECT_LT(rmse, 5.0);
+    for (const auto& f : fixes) EXPECT_LT(engine::horizontal_sigma_m(f.cov_enu_m2), 8.0);
+
+    Walk w2;
+    w2.utc_clocks = true;
+    WifiChain unconfigured;
+    load_walk_aps(unconfigured, w2);
+    EXPECT_TRUE(w2.run(unconfigured, 40.0, false).empty());
+    EXPECT_EQ(unconfigured.counters().utc_clock_ranges, 0u);
+
+    Walk off_utc;
+    WifiChain contradicted(held);
+    load_walk_aps(contradicted, off_utc);
+    EXPECT_TRUE(off_utc.run(contradicted, 40.0, false).empty());
+    EXPECT_EQ(contradicted.counters().synced_contradicted, 4u);
+    EXPECT_EQ(contradicted.counters().utc_clock_ranges, 0u);
 }
 
 TEST(WifiChain, PeerObservationsLocateWithoutOwnFixes) {

@@ -105,6 +105,20 @@ TEST(EvalAps, BeaconSigmaFollowsTheScenario) {
     EXPECT_NEAR(eval::beacon_range_sigma_m(s, 5180), kC_m_per_ns * std::sqrt(8000.0 * 8000.0 + 2 * q), 1e-6);
 }
 
+// Four APs on the corners of a 40 m square around the origin, at 1.2 m.
+std::map<std::string, Eigen::Vector3d> square_of_aps() {
+    return {{"A1", {-20, -20, 1.2}}, {"A2", {20, -20, 1.2}}, {"A3", {20, 20, 1.2}}, {"A4", {-20, 20, 1.2}}};
+}
+
+// Five beacons from each of them (one BSSID in lower case: matched regardless).
+std::vector<eval::HeardBeacon> five_rounds_of_beacons() {
+    std::vector<eval::HeardBeacon> heard;
+    for (int k = 0; k < 5; ++k) {
+        for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412});
+    }
+    return heard;
+}
+
 // Four APs on the corners of a square around the device at its height: the
 // horizontal lines of sight sum to HᵀH = (n/2)·I per beacon round, so the
 // horizontal RMSE bound is σ·√(2·2/(4n)) = σ/√n; the bias column decouples.
@@ -112,12 +126,8 @@ TEST(EvalAps, WifiFixBoundClosedForm) {
     sim::Scenario s;
     s.wifi.time_reference = "gnss";
     const double sigma = eval::beacon_range_sigma_m(s, 2412);
-    std::map<std::string, Eigen::Vector3d> truth = {{"A1", {-20, -20, 1.2}}, {"A2", {20, -20, 1.2}},
-                                                    {"A3", {20, 20, 1.2}}, {"A4", {-20, 20, 1.2}}};
-    std::vector<eval::HeardBeacon> heard;
-    for (int k = 0; k < 5; ++k) {
-        for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412});
-    }
+    const auto truth = square_of_aps();
+    std::vector<eval::HeardBeacon> heard = five_rounds_of_beacons();
     heard.push_back({"FF", 2412});  // unknown AP: no information
     const Eigen::Vector3d at(0, 0, 1.2);
     const auto toa = eval::wifi_fix_bound(heard, truth, at, s, false);
@@ -130,6 +140,25 @@ TEST(EvalAps, WifiFixBoundClosedForm) {
     EXPECT_GT(*eval::wifi_fix_bound(heard, truth, off, s, true), *eval::wifi_fix_bound(heard, truth, off, s, false));
     // One AP cannot bound a 2D position.
     EXPECT_FALSE(eval::wifi_fix_bound({{"A1", 2412}}, truth, at, s, false));
+}
+
+// UTC-synced AP clocks: each AP's five beacons share its clock's setting
+// error, so they count as one row of σ²/5 + (c·σ_setting)², not five rows.
+TEST(EvalAps, WifiFixBoundWithSyncedApClocksAddsTheSettingErrorOncePerAp) {
+    sim::Scenario s;
+    s.wifi.time_reference = "gnss";
+    s.wifi.ap_clock = "synced";
+    s.wifi.ap_sync_sigma_ns = 6.0;
+    const double sigma = eval::beacon_range_sigma_m(s, 2412);
+    const auto truth = square_of_aps();
+    const auto heard = five_rounds_of_beacons();
+    const auto bound = eval::wifi_fix_bound(heard, truth, Eigen::Vector3d(0, 0, 1.2), s, false);
+    ASSERT_TRUE(bound);
+    const double clock_m = 6.0 * kC_m_per_ns;
+    EXPECT_NEAR(*bound, std::sqrt(sigma * sigma / 5.0 + clock_m * clock_m), 1e-9);
+    s.wifi.ap_clock = "free";
+    EXPECT_NEAR(*eval::wifi_fix_bound(heard, truth, Eigen::Vector3d(0, 0, 1.2), s, false), sigma / std::sqrt(5.0),
+                1e-9);
 }
 
 TEST(EvalThesis, RowsReadTheirTestRunAndCarryTheBound) {

@@ -191,6 +191,48 @@ double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> fr
     return kC_m_per_ns * std::sqrt(ref_ns * ref_ns + kQuant_1ns2);
 }
 
+namespace {
+
+// A UTC-synced AP's clock error is one draw per setting, common to all its
+// beacons in a position window, and a device that does not observe it
+// (indoors) knows it only to the setting's σ: one row per AP, its beacons
+// averaged (σ²/n) plus c²·σ_setting². FTM rows keep their own.
+void collapse_synced_clock_rows(const std::vector<HeardBeacon>& heard,
+                                const std::map<std::string, Eigen::Vector3d>& ap_truth,
+                                const sim::Scenario& scenario, std::vector<Eigen::Vector3d>& anchors,
+                                std::vector<double>& sigma) {
+    struct Rows {
+        Eigen::Vector3d at;
+        double info = 0.0;  // Σ 1/σ² of the AP's beacons
+    };
+    std::map<std::string, Rows> by_ap;
+    std::vector<Eigen::Vector3d> kept_anchors;
+    std::vector<double> kept_sigma;
+    std::size_t i = 0;
+    for (const auto& b : heard) {
+        const auto it = ap_truth.find(upper(b.bssid));
+        if (it == ap_truth.end()) continue;
+        if (b.ftm) {
+            kept_anchors.push_back(anchors[i]);
+            kept_sigma.push_back(sigma[i]);
+        } else {
+            Rows& r = by_ap[it->first];
+            r.at = anchors[i];
+            r.info += 1.0 / (sigma[i] * sigma[i]);
+        }
+        ++i;
+    }
+    const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
+    for (const auto& [bssid, r] : by_ap) {
+        kept_anchors.push_back(r.at);
+        kept_sigma.push_back(std::sqrt(1.0 / r.info + clock_m * clock_m));
+    }
+    anchors = std::move(kept_anchors);
+    sigma = std::move(kept_sigma);
+}
+
+}  // namespace
+
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      const std::map<std::string, Eigen::Vector3d>& ap_truth,
                                      const Eigen::Vector3d& device_true_m, const sim::Scenario& scenario,
@@ -203,6 +245,7 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
         anchors.push_back(it->second);
         sigma.push_back(b.ftm ? scenario.wifi.ftm_sigma_m : beacon_range_sigma_m(scenario, b.freq_mhz));
     }
+    if (scenario.wifi.ap_clock == "synced") collapse_synced_clock_rows(heard, ap_truth, scenario, anchors, sigma);
     if (anchors.empty()) return std::nullopt;
     const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
                                  : engine::crlb::toa_bound(anchors, device_true_m, sigma, 2);

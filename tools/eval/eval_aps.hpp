@@ -98,6 +98,8 @@ double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> fr
 // (aps.csv) with beacon_range_sigma_m, one per FTM range with the scenario's
 // ftm_sigma_m (its per-pair bias taken as known: a lower bound); with_bias
 // adds a device clock-bias column. APs not in `ap_truth` carry nothing.
+// With UTC-synced AP clocks ([wifi] ap_clock = "synced") each AP's beacons
+// make one row that adds the clock's setting error, common to them all.
 // Empty when unbounded.
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      const std::map<std::string, Eigen::Vector3d>& ap_truth,
