@@ -110,11 +110,13 @@ std::map<std::string, Eigen::Vector3d> square_of_aps() {
     return {{"A1", {-20, -20, 1.2}}, {"A2", {20, -20, 1.2}}, {"A3", {20, 20, 1.2}}, {"A4", {-20, 20, 1.2}}};
 }
 
-// Five beacons from each of them (one BSSID in lower case: matched regardless).
-std::vector<eval::HeardBeacon> five_rounds_of_beacons() {
+// Five beacons from each of them (one BSSID in lower case: matched regardless),
+// sent 0.1 s apart from first_tx_s after the scenario's UTC start.
+std::vector<eval::HeardBeacon> five_rounds_of_beacons(double first_tx_s = 0.0) {
     std::vector<eval::HeardBeacon> heard;
     for (int k = 0; k < 5; ++k) {
-        for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412});
+        const auto t_tx = sim::Scenario{}.utc_start_ns + std::llround((first_tx_s + 0.1 * k) * 1e9);
+        for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412, false, t_tx});
     }
     return heard;
 }
@@ -128,7 +130,7 @@ TEST(EvalAps, WifiFixBoundClosedForm) {
     const double sigma = eval::beacon_range_sigma_m(s, 2412);
     const auto truth = square_of_aps();
     std::vector<eval::HeardBeacon> heard = five_rounds_of_beacons();
-    heard.push_back({"FF", 2412});  // unknown AP: no information
+    heard.push_back({"FF", 2412, false, std::nullopt});  // unknown AP: no information
     const Eigen::Vector3d at(0, 0, 1.2);
     const auto toa = eval::wifi_fix_bound(heard, truth, at, s, false);
     const auto pr = eval::wifi_fix_bound(heard, truth, at, s, true);
@@ -139,16 +141,19 @@ TEST(EvalAps, WifiFixBoundClosedForm) {
     const Eigen::Vector3d off(12, 3, 1.2);
     EXPECT_GT(*eval::wifi_fix_bound(heard, truth, off, s, true), *eval::wifi_fix_bound(heard, truth, off, s, false));
     // One AP cannot bound a 2D position.
-    EXPECT_FALSE(eval::wifi_fix_bound({{"A1", 2412}}, truth, at, s, false));
+    EXPECT_FALSE(eval::wifi_fix_bound({{"A1", 2412, false, std::nullopt}}, truth, at, s, false));
 }
 
-// UTC-synced AP clocks: each AP's five beacons share its clock's setting
-// error, so they count as one row of σ²/5 + (c·σ_setting)², not five rows.
-TEST(EvalAps, WifiFixBoundWithSyncedApClocksAddsTheSettingErrorOncePerAp) {
+// UTC-synced AP clocks, set every second: each AP's five beacons share its
+// clock's setting error, so they count as one row of σ²/5 + (c·σ_setting)²,
+// not five rows; five that span a setting (at 1.024 s, ten 100 TU steps) are
+// two independent rows, of two and three beacons.
+TEST(EvalAps, WifiFixBoundWithSyncedApClocksAddsEachSettingsErrorOnce) {
     sim::Scenario s;
     s.wifi.time_reference = "gnss";
     s.wifi.ap_clock = "synced";
     s.wifi.ap_sync_sigma_ns = 6.0;
+    s.wifi.ap_resync_s = 1.0;
     const double sigma = eval::beacon_range_sigma_m(s, 2412);
     const auto truth = square_of_aps();
     const auto heard = five_rounds_of_beacons();
@@ -156,6 +161,11 @@ TEST(EvalAps, WifiFixBoundWithSyncedApClocksAddsTheSettingErrorOncePerAp) {
     ASSERT_TRUE(bound);
     const double clock_m = 6.0 * kC_m_per_ns;
     EXPECT_NEAR(*bound, std::sqrt(sigma * sigma / 5.0 + clock_m * clock_m), 1e-9);
+    // Four identical APs round the device: the horizontal RMSE is 1/√(Σ of one AP's row weights).
+    const auto spanning = eval::wifi_fix_bound(five_rounds_of_beacons(0.85), truth, Eigen::Vector3d(0, 0, 1.2), s, false);
+    ASSERT_TRUE(spanning);
+    const double w = 1.0 / (sigma * sigma / 2.0 + clock_m * clock_m) + 1.0 / (sigma * sigma / 3.0 + clock_m * clock_m);
+    EXPECT_NEAR(*spanning, 1.0 / std::sqrt(w), 1e-9);
     s.wifi.ap_clock = "free";
     EXPECT_NEAR(*eval::wifi_fix_bound(heard, truth, Eigen::Vector3d(0, 0, 1.2), s, false), sigma / std::sqrt(5.0),
                 1e-9);

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "engine/crlb.hpp"
+#include "tools/sim/ap_clock.hpp"
 #include "tools/sim/scenario.hpp"
 
 namespace seampos::eval {
@@ -193,19 +194,31 @@ double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> fr
 
 namespace {
 
-// A UTC-synced AP's clock error is one draw per setting, common to all its
-// beacons in a position window, and a device that does not observe it
-// (indoors) knows it only to the setting's σ: one row per AP, its beacons
-// averaged (σ²/n) plus c²·σ_setting². FTM rows keep their own.
+// A UTC-synced AP's clock error is one draw per setting (docs/sim-wifi.md),
+// common to all its beacons between two settings, and a device that does not
+// observe it (indoors) knows it only to the setting's σ: one row per AP and
+// setting, its beacons averaged (σ²/n) plus c²·σ_setting². A position window
+// that spans a setting holds two independent draws. FTM rows keep their own.
+std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
+    if (!b.t_tx_ap_ns) return 0;
+    const auto spec = std::find_if(scenario.aps.begin(), scenario.aps.end(),
+                                   [&](const sim::ApSpec& a) { return upper(a.bssid) == upper(b.bssid); });
+    const int interval_tu = spec != scenario.aps.end() ? spec->beacon_interval_tu : 100;
+    const std::int64_t period_ns = sim::ApClock::setting_period_ns(scenario.wifi.ap_resync_s, interval_tu * 1024e-6);
+    if (period_ns <= 0) return 0;
+    const std::int64_t since = *b.t_tx_ap_ns - scenario.utc_start_ns;
+    return since >= 0 ? since / period_ns : -1 - (-since - 1) / period_ns;
+}
+
 void collapse_synced_clock_rows(const std::vector<HeardBeacon>& heard,
                                 const std::map<std::string, Eigen::Vector3d>& ap_truth,
                                 const sim::Scenario& scenario, std::vector<Eigen::Vector3d>& anchors,
                                 std::vector<double>& sigma) {
     struct Rows {
         Eigen::Vector3d at;
-        double info = 0.0;  // Σ 1/σ² of the AP's beacons
+        double info = 0.0;  // Σ 1/σ² of the AP's beacons of one setting
     };
-    std::map<std::string, Rows> by_ap;
+    std::map<std::pair<std::string, std::int64_t>, Rows> by_setting;
     std::vector<Eigen::Vector3d> kept_anchors;
     std::vector<double> kept_sigma;
     std::size_t i = 0;
@@ -216,14 +229,14 @@ void collapse_synced_clock_rows(const std::vector<HeardBeacon>& heard,
             kept_anchors.push_back(anchors[i]);
             kept_sigma.push_back(sigma[i]);
         } else {
-            Rows& r = by_ap[it->first];
+            Rows& r = by_setting[{it->first, setting_of(b, scenario)}];
             r.at = anchors[i];
             r.info += 1.0 / (sigma[i] * sigma[i]);
         }
         ++i;
     }
     const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
-    for (const auto& [bssid, r] : by_ap) {
+    for (const auto& [key, r] : by_setting) {
         kept_anchors.push_back(r.at);
         kept_sigma.push_back(std::sqrt(1.0 / r.info + clock_m * clock_m));
     }

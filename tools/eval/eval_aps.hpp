@@ -82,6 +82,7 @@ struct HeardBeacon {
     std::string bssid;             // bssid_text
     std::optional<int> freq_mhz;
     bool ftm = false;              // an 802.11mc FTM range rather than a beacon TOA
+    std::optional<std::int64_t> t_tx_ap_ns;  // the beacon's transmit time in the AP's clock
 };
 
 // 1σ of one beacon's TOA as a range (m), from the recording's scenario:
@@ -98,8 +99,9 @@ double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> fr
 // (aps.csv) with beacon_range_sigma_m, one per FTM range with the scenario's
 // ftm_sigma_m (its per-pair bias taken as known: a lower bound); with_bias
 // adds a device clock-bias column. APs not in `ap_truth` carry nothing.
-// With UTC-synced AP clocks ([wifi] ap_clock = "synced") each AP's beacons
-// make one row that adds the clock's setting error, common to them all.
+// With UTC-synced AP clocks ([wifi] ap_clock = "synced") each AP's beacons of
+// one clock setting (by their transmit time) make one row that adds that
+// setting's error, common to them.
 // Empty when unbounded.
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      const std::map<std::string, Eigen::Vector3d>& ap_truth,

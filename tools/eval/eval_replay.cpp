@@ -190,9 +190,9 @@ void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOp
     ++run.measurements;
     if (const auto* sky = std::get_if<hal::GnssSky>(&m)) attach_sky(*sky, d, run);
     if (const auto* b = std::get_if<hal::WifiBeacon>(&m)) {
-        note_heard(hal::to_ns(b->t_rx), {bssid_text(b->bssid), b->freq_mhz, false}, d);
+        note_heard(hal::to_ns(b->t_rx), {bssid_text(b->bssid), b->freq_mhz, false, b->tx_time_ap_ns}, d);
     } else if (const auto* r = std::get_if<hal::WifiRange>(&m)) {
-        note_heard(hal::to_ns(r->t), {bssid_text(r->bssid), std::nullopt, true}, d);
+        note_heard(hal::to_ns(r->t), {bssid_text(r->bssid), std::nullopt, true, std::nullopt}, d);
     }
     auto fix = d.engine->on_measurement(m);
     auto modules = d.engine->take_module_fixes();
