@@ -105,6 +105,7 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
     const double range_sigma_m = known ? b.range_sigma_m : config_.unknown_range_sigma_m;
     const double r_ns2 = sync_model::measurement_variance(
         b.t_rx_sigma_ns, b.tx_sigma_ns.value_or(config_.tx_sigma_ns), range_sigma_m);
+    const double propagation_sigma_ns = known ? b.range_sigma_m / kSpeedOfLightMps * kNsPerS : 0.0;
     // y = T_rx − t_tx − d/c in whole ns plus the sub-ns propagation part.
     const std::int64_t y_whole_ns = t_ns - b.t_tx_ap_ns;
     const double prop_ns = range_m / kSpeedOfLightMps * kNsPerS;
@@ -113,6 +114,7 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
         if (started_) ++counters_.restarts;
         start(t_ns, y_whole_ns, r_ns2, known);
         x_(0) = -prop_ns;
+        propagation_sigma_ns_ = propagation_sigma_ns;
         record_phase(t_ns, y_whole_ns, -prop_ns);
         return SyncOutcome::Started;
     }
@@ -134,6 +136,7 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
     consecutive_gated_ = 0;
     ++counters_.updates;
     ++updates_since_start_;
+    propagation_sigma_ns_ = propagation_sigma_ns;
     rate_known_ = true;  // two beacons since the start fix a rate
     record_phase(t_ns, y_whole_ns, -prop_ns);
     return SyncOutcome::Updated;
@@ -207,6 +210,7 @@ std::optional<ApClockState> ApClockSync::state() const {
     s.cov_ns_ppb = p_;
     s.includes_propagation = !propagation_known_;
     s.updates_since_start = updates_since_start_;
+    s.propagation_sigma_ns = propagation_sigma_ns_;
     return s;
 }
 

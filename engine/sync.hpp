@@ -81,6 +81,11 @@ struct ApClockState {
     Eigen::Matrix2d cov_ns_ppb = Eigen::Matrix2d::Zero();
     bool includes_propagation = true;   // offset also holds d/c (the AP's range was unknown)
     std::uint64_t updates_since_start = 0;
+    // The 1σ (ns) of the propagation d/c the latest update took out: the
+    // device's GNSS fix error on the line of sight, correlated over tens of
+    // seconds, which the filter (white measurement noise) averages away but
+    // the offset keeps. A range from this state adds it.
+    double propagation_sigma_ns = 0.0;
 
     double offset_sigma_ns() const;
     double rate_sigma_ppb() const;
@@ -152,6 +157,7 @@ private:
     Eigen::Vector2d x_ = Eigen::Vector2d::Zero();
     Eigen::Matrix2d p_ = Eigen::Matrix2d::Zero();
     std::uint64_t updates_since_start_ = 0;
+    double propagation_sigma_ns_ = 0.0;  // of the latest start or update
     int consecutive_gated_ = 0;
     bool rate_known_ = false;
     struct PhaseSample {

@@ -13,6 +13,9 @@ namespace {
 // beacon) plus host latency fit well inside; another clock is years away.
 constexpr std::int64_t kSameClockNs = 10'000'000;
 constexpr std::size_t kMaxWaiting = 4096;
+// Ranges kept for the next position: a 0.5 s window of 100 beacons/s is 50; the
+// cap bounds memory when receive times go backwards and nothing ages out.
+constexpr std::size_t kMaxRecentRanges = 1024;
 
 double unit_ns(std::uint8_t unit) {
     switch (unit) {
@@ -165,8 +168,9 @@ void WifiChain::remember_range(const hal::MacAddress& bssid, DeviceState& dev, c
     if (!range) return;
     const std::int64_t t = hal::to_ns(timing.t_rx_utc);
     std::erase_if(dev.recent, [&](const RecentRange& r) {
-        return r.bssid == bssid || hal::seconds_between(r.t_utc_ns, t) > config_.position_window_s;
+        return hal::seconds_between(r.t_utc_ns, t) > config_.position_window_s;
     });
+    if (dev.recent.size() >= kMaxRecentRanges) dev.recent.pop_front();
     dev.recent.push_back({bssid, t, *range, common_clock});
 }
 

@@ -2,6 +2,7 @@
 // observations, the per-AP locators, stored APs, and device positioning.
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <Eigen/Cholesky>
 
@@ -138,7 +139,9 @@ std::optional<ApRangeInput> WifiChain::held_utc_range(const hal::MacAddress& bss
         return std::nullopt;
     }
     ++counters_.utc_clock_ranges;
-    return utc_clock_range(timing, s.offset_sigma_ns, rec.location.ap_enu_m, rec.location.cov_enu_m2);
+    ApRangeInput range = utc_clock_range(timing, s.offset_sigma_ns, rec.location.ap_enu_m, rec.location.cov_enu_m2);
+    range.common_correlation_s = s.correlation_s;
+    return range;
 }
 
 // A UTC-synced AP: its clock's offset and rate from UTC are known to the
@@ -303,13 +306,18 @@ std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceStat
         hal::seconds_between(*dev.last_position_utc_ns, t_utc_ns) < config_.position_interval_s) {
         return std::nullopt;
     }
-    std::vector<ApRangeInput> ranges;
+    // Each AP's beacons in the window, in arrival order (the newest last).
+    std::map<hal::MacAddress, std::pair<std::vector<ApRangeInput>, std::vector<std::int64_t>>> by_ap;
     bool common = false;
     for (const auto& r : dev.recent) {
         if (hal::seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) continue;
-        ranges.push_back(r.range);
+        auto& [window, times] = by_ap[r.bssid];
+        window.push_back(r.range);
+        times.push_back(r.t_utc_ns);
         common = common || r.common_clock;
     }
+    std::vector<ApRangeInput> ranges;
+    for (const auto& [bssid, window] : by_ap) ranges.push_back(combine_window_ranges(window.first, window.second));
     WifiPositionConfig pc = config_.position;
     pc.estimate_device_bias = pc.estimate_device_bias || common;
     const std::size_t need = config_.min_position_aps + (pc.estimate_device_bias ? 1 : 0);

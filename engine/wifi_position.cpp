@@ -69,16 +69,18 @@ std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApClo
     if (clock.includes_propagation) return std::nullopt;
     const OffsetAt o = offset_at(clock, beacon.t_rx_utc, noise);
     const double tx = beacon.tx_sigma_ns.value_or(1.0);
-    const double var_ns2 = beacon.t_rx_sigma_ns * beacon.t_rx_sigma_ns + tx * tx + o.sigma_ns * o.sigma_ns;
+    const double offset_var_ns2 = o.sigma_ns * o.sigma_ns + clock.propagation_sigma_ns * clock.propagation_sigma_ns;
+    const double var_ns2 = beacon.t_rx_sigma_ns * beacon.t_rx_sigma_ns + tx * tx + offset_var_ns2;
     return ApRangeInput{ap_enu_m, ap_cov_enu_m2, corrected_ns(beacon, o.whole_ns, o.frac_ns) * kMPerNs,
-                        std::sqrt(var_ns2) * kMPerNs};
+                        std::sqrt(var_ns2) * kMPerNs, std::sqrt(offset_var_ns2) * kMPerNs, 0.0};
 }
 
 ApRangeInput utc_clock_range(const BeaconTiming& beacon, double offset_sigma_ns, const Eigen::Vector3d& ap_enu_m,
                              const Eigen::Matrix3d& ap_cov_enu_m2) {
     const double tx = beacon.tx_sigma_ns.value_or(1.0);
     const double var_ns2 = beacon.t_rx_sigma_ns * beacon.t_rx_sigma_ns + tx * tx + offset_sigma_ns * offset_sigma_ns;
-    return ApRangeInput{ap_enu_m, ap_cov_enu_m2, corrected_ns(beacon, 0, 0.0) * kMPerNs, std::sqrt(var_ns2) * kMPerNs};
+    return ApRangeInput{ap_enu_m, ap_cov_enu_m2, corrected_ns(beacon, 0, 0.0) * kMPerNs, std::sqrt(var_ns2) * kMPerNs,
+                        offset_sigma_ns * kMPerNs, 0.0};
 }
 
 std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApSolution& ap) {
@@ -92,7 +94,47 @@ std::optional<ApRangeInput> synced_range(const BeaconTiming& beacon, const ApSol
     const double range = corrected_ns(beacon, ap.bias_anchor_ns, 0.0) * kMPerNs - bias_m;
     // The AP's position and its bias are correlated in cov_state; passing the
     // position block and the bias variance separately ignores that (docs/waploc.md).
-    return ApRangeInput{ap.ap_enu_m, ap.cov_enu_m2, range, std::sqrt(timing_var + bias_var)};
+    return ApRangeInput{ap.ap_enu_m, ap.cov_enu_m2, range, std::sqrt(timing_var + bias_var), std::sqrt(bias_var), 0.0};
+}
+
+namespace {
+
+// Of ranges i and j, the covariance of their common parts.
+double common_covariance(const ApRangeInput& a, const ApRangeInput& b, double dt_s) {
+    const double tau = std::max(a.common_correlation_s, b.common_correlation_s);
+    const double rho = tau > 0.0 ? std::exp(-std::abs(dt_s) / tau) : 1.0;
+    return rho * a.common_sigma_m * b.common_sigma_m;
+}
+
+}  // namespace
+
+ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<std::int64_t>& t_utc_ns) {
+    using WindowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWindowRanges, kMaxWindowRanges>;
+    using WindowVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWindowRanges, 1>;
+    const std::size_t n = std::min(ranges.size(), kMaxWindowRanges);
+    const std::size_t first = ranges.size() - n;
+    const auto idx = [&](Eigen::Index i) { return first + static_cast<std::size_t>(i); };
+    const auto size = static_cast<Eigen::Index>(n);
+    WindowMatrix cov(size, size);
+    WindowVector r(size);
+    for (Eigen::Index i = 0; i < size; ++i) {
+        const ApRangeInput& a = ranges[idx(i)];
+        r(i) = a.range_m;
+        for (Eigen::Index j = 0; j < size; ++j) {
+            const double dt_s = static_cast<double>(t_utc_ns[idx(i)] - t_utc_ns[idx(j)]) * 1e-9;
+            cov(i, j) = common_covariance(a, ranges[idx(j)], dt_s);
+        }
+        // Its own variance; a common part above the total (rounding) leaves a floor.
+        const double own = a.range_sigma_m * a.range_sigma_m - a.common_sigma_m * a.common_sigma_m;
+        cov(i, i) += std::max(own, 1e-6 * a.range_sigma_m * a.range_sigma_m + 1e-12);
+    }
+    const WindowVector w = cov.ldlt().solve(WindowVector::Ones(size));
+    ApRangeInput out = ranges.back();
+    const double info = w.sum();
+    if (!(info > 0.0) || !w.allFinite()) return out;
+    out.range_m = w.dot(r) / info;
+    out.range_sigma_m = std::sqrt(1.0 / info);
+    return out;
 }
 
 namespace wifi_position_model {

@@ -21,7 +21,22 @@ struct ApRangeInput {
     Eigen::Matrix3d ap_cov_enu_m2 = Eigen::Matrix3d::Zero();
     double range_m = 0.0;        // synced pseudorange
     double range_sigma_m = 0.0;  // timing part: c·√(σ_rx² + σ_tx² + σ_offset²)
+    // The part of range_sigma_m shared with this AP's other ranges: its clock
+    // offset's error (c·σ_offset), correlated between two ranges Δt apart by
+    // exp(−Δt / common_correlation_s) (a servo-held clock), or fully (0: an
+    // estimate's error, constant over a position window).
+    double common_sigma_m = 0.0;
+    double common_correlation_s = 0.0;
 };
+
+// One range per AP from its ranges in a position window (non-empty, one AP,
+// received at t_utc_ns, the newest last): the best linear unbiased mean under
+// their own variances and the correlated common part, with its variance. The
+// newest range's AP position. The device's motion within the window is not
+// modelled: at walking speed over 0.5 s it moves the mean range by a quarter
+// metre at most. At most kMaxWindowRanges, the newest.
+inline constexpr std::size_t kMaxWindowRanges = 64;
+ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<std::int64_t>& t_utc_ns);
 
 // A synced range from a beacon and its AP's clock state (engine/sync, with the
 // AP's range known so the offset excludes propagation). Empty otherwise.

@@ -130,6 +130,24 @@ TEST(Sync, RateIsEstimatedAndPropagationFlagged) {
     EXPECT_NEAR(static_cast<double>(hal::to_ns(utc->t_utc) - (kUtc0Ns + 99 * kBeaconNs)), 100.0, 6.0);
 }
 
+// With the range known, the state carries the σ of the propagation it took
+// out (the fix's line-of-sight error) as the last beacon gave it; without, 0.
+TEST(Sync, StateCarriesThePropagationSigmaOfItsLatestRange) {
+    SimClock clk(9000.0, {0.0, 0.0}, 6);
+    ApClockSync sync{ApClockSyncConfig{}};
+    for (int i = 0; i < 20; ++i) {
+        if (i > 0) clk.advance(0.1024);
+        Beacon b = make_beacon(clk, kUtc0Ns + i * kBeaconNs, 30.0, 6.0, true);
+        b.timing.range_sigma_m = 1.0 + 0.1 * i;
+        sync.on_beacon(b.timing);
+    }
+    ASSERT_TRUE(sync.state());
+    EXPECT_NEAR(sync.state()->propagation_sigma_ns, 2.9 / engine::kSpeedOfLightMps * 1e9, 1e-9);
+    ApClockSync unknown{ApClockSyncConfig{}};
+    unknown.on_beacon(make_beacon(clk, kUtc0Ns + 30 * kBeaconNs, 30.0, 6.0, false).timing);
+    EXPECT_EQ(unknown.state()->propagation_sigma_ns, 0.0);
+}
+
 TEST(Sync, GatesOutliersAndCountsThem) {
     ApClockSyncConfig cfg;
     SimClock clk(6000.0, {0.0, 0.0}, 9);

@@ -101,8 +101,48 @@ TEST(WifiPosition, SyncedRangeRemovesTheClockOffset) {
     ASSERT_TRUE(r);
     EXPECT_NEAR(r->range_m, range_m, 0.3);
     EXPECT_GT(r->range_sigma_m, 6.0 * 0.2998);
+    // The propagation the sync took out (the fix's error on the line of sight)
+    // is the offset's too: it adds to the range's σ and is common to the AP's ranges.
+    clock.propagation_sigma_ns = 10.0;
+    const auto with_fix_error = engine::synced_range(b, clock, {}, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero());
+    ASSERT_TRUE(with_fix_error);
+    EXPECT_NEAR(with_fix_error->range_sigma_m * with_fix_error->range_sigma_m,
+                r->range_sigma_m * r->range_sigma_m + std::pow(10.0 * engine::kSpeedOfLightMps * 1e-9, 2), 1e-9);
+    EXPECT_GT(with_fix_error->common_sigma_m, 10.0 * engine::kSpeedOfLightMps * 1e-9);
     clock.includes_propagation = true;
     EXPECT_FALSE(engine::synced_range(b, clock, {}, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()));
+}
+
+// n ranges of one AP with own σ_o and a common σ_c: fully common (an
+// estimate's error), their mean with σ² = σ_o²/n + σ_c²; Gauss-Markov (a held
+// clock) between two ranges Δt apart, the BLUE of two with correlation
+// ρ = exp(−Δt/τ), σ² = (σ_o² + σ_c²(1 + ρ))/2.
+TEST(WifiPosition, WindowRangesCombineUnderTheirCommonClockError) {
+    const auto range = [](double r_m, double own_m, double common_m, double tau_s) {
+        ApRangeInput a;
+        a.range_m = r_m;
+        a.range_sigma_m = std::hypot(own_m, common_m);
+        a.common_sigma_m = common_m;
+        a.common_correlation_s = tau_s;
+        return a;
+    };
+    const std::vector<ApRangeInput> five{range(10, 2, 1.5, 0), range(11, 2, 1.5, 0), range(12, 2, 1.5, 0),
+                                         range(13, 2, 1.5, 0), range(14, 2, 1.5, 0)};
+    const std::vector<std::int64_t> t{0, 100'000'000, 200'000'000, 300'000'000, 400'000'000};
+    const ApRangeInput mean = engine::combine_window_ranges(five, t);
+    EXPECT_NEAR(mean.range_m, 12.0, 1e-9);
+    EXPECT_NEAR(mean.range_sigma_m, std::sqrt(4.0 / 5.0 + 2.25), 1e-9);
+
+    const double tau_s = 1.0, dt_s = 0.5;
+    const std::vector<ApRangeInput> two{range(20, 2, 1.5, tau_s), range(22, 2, 1.5, tau_s)};
+    const ApRangeInput held = engine::combine_window_ranges(two, {0, 500'000'000});
+    const double rho = std::exp(-dt_s / tau_s);
+    EXPECT_NEAR(held.range_m, 21.0, 1e-9);
+    EXPECT_NEAR(held.range_sigma_m, std::sqrt((4.0 + 2.25 * (1.0 + rho)) / 2.0), 1e-9);
+    // A lone range is itself.
+    const ApRangeInput one = engine::combine_window_ranges({two.front()}, {0});
+    EXPECT_DOUBLE_EQ(one.range_m, 20.0);
+    EXPECT_NEAR(one.range_sigma_m, two.front().range_sigma_m, 1e-12);
 }
 
 }  // namespace
