@@ -205,6 +205,7 @@ void read_wifi(TableReader r, engine::WifiChainConfig& w) {
     }
     r.number("clock_window_s", w.locator.clock_window_s, 0.0, 86400.0);
     r.number("fix_error_correlation_s", w.locator.fix_error_correlation_s, 0.0, 86400.0);
+    w.ftm.locator.fix_error_correlation_s = w.locator.fix_error_correlation_s;  // one GNSS receiver, one τ
     r.number("resync_interval_s", w.sync.resync_interval_s, 0.0, 86400.0);
     constexpr std::array<std::string_view, 3> kLosses{"none", "huber", "cauchy"};
     constexpr std::array<engine::RobustLoss, 3> kLossValues{engine::RobustLoss::None, engine::RobustLoss::Huber,

@@ -26,7 +26,7 @@ double rho(Loss loss, double u, const FtmLocatorConfig& c) { return robust_rho(l
 struct Problem {
     struct Row {
         Eigen::Vector3d rx;
-        Eigen::Matrix3d rx_cov;  // scaled by the reference's range count: the fix counts once
+        Eigen::Matrix3d rx_cov;  // scaled by its range count and correlated fixes: one fix error counts once
         double r_m;
         double var_m2;
         int k;                   // bias index
@@ -66,6 +66,21 @@ struct Problem {
     }
 };
 
+// How many of the device's references (itself included) share this
+// reference's fix error: Σ_j ρ_ij, ρ = exp(−|Δt|/τ). The exact variance
+// inflation for a mean of equally correlated samples; an approximation for
+// the varying lines of sight of an AP solve.
+double correlated_fix_count(const std::vector<FtmReference>& refs, const FtmReference& ref, double tau_s) {
+    if (tau_s <= 0.0) return 1.0;
+    double n = 0.0;
+    for (const auto& other : refs) {
+        if (other.device != ref.device) continue;
+        const double dt_s = static_cast<double>(other.epoch_utc_ns - ref.epoch_utc_ns) * 1e-9;
+        n += std::exp(-std::abs(dt_s) / tau_s);
+    }
+    return std::max(n, 1.0);
+}
+
 Problem build(const std::vector<FtmReference>& refs, const FtmLocatorConfig& config) {
     Problem pb;
     pb.config = &config;
@@ -81,7 +96,8 @@ Problem build(const std::vector<FtmReference>& refs, const FtmLocatorConfig& con
     for (const auto& ref : refs) {
         const int k = static_cast<int>(std::lower_bound(pb.devices.begin(), pb.devices.end(), ref.device) -
                                        pb.devices.begin());
-        const double n = static_cast<double>(ref.ranges.size());
+        const double n = static_cast<double>(ref.ranges.size()) *
+                         correlated_fix_count(refs, ref, config.fix_error_correlation_s);
         for (const auto& s : ref.ranges) {
             pb.rows.push_back({ref.rx_enu_m + s.rx_offset_m, ref.rx_cov_enu_m2 * n, s.range_m, s.range_var_m2, k});
         }
@@ -322,15 +338,65 @@ const FtmApSolution& FtmLocator::solve_pending() {
     return solution_;
 }
 
+namespace {
+
+// The Gaussian Fisher information Hᵀ C⁻¹ H of the references at x, with C the
+// ranges' own variances plus their fix errors, correlated as one device's GNSS
+// errors are: ρ_ij = exp(−|t_i − t_j|/τ), through the Cholesky factors of the
+// two fixes' covariances (e_i = L_i·z_i), so C stays positive semi-definite.
+// Ranges of one reference share its fix error wholly.
+Eigen::MatrixXd correlated_information(const std::vector<FtmReference>& refs, const Problem& pb,
+                                       const Eigen::VectorXd& x, double tau_s) {
+    struct Row {
+        Eigen::RowVectorXd j;
+        Eigen::Vector3d fix_part;  // L_iᵀ u_i
+        double var_m2;
+        const FtmReference* ref;
+    };
+    std::vector<Row> rows;
+    for (const auto& ref : refs) {
+        const int k = static_cast<int>(std::lower_bound(pb.devices.begin(), pb.devices.end(), ref.device) -
+                                       pb.devices.begin());
+        const Eigen::Matrix3d l = ref.rx_cov_enu_m2.llt().matrixL();
+        for (const auto& sample : ref.ranges) {
+            const Eigen::Vector3d rx = ref.rx_enu_m + sample.rx_offset_m;
+            const Eigen::Vector3d u = unit_from(pb.ap(x), rx);
+            rows.push_back({ftm_model::jacobian(x, pb.ap_up_m, rx, k), l.transpose() * u,
+                            std::max(sample.range_var_m2, 1e-6), &ref});
+        }
+    }
+    const auto n = static_cast<Eigen::Index>(rows.size());
+    Eigen::MatrixXd c(n, n);
+    Eigen::MatrixXd h(n, pb.size());
+    for (Eigen::Index i = 0; i < n; ++i) {
+        h.row(i) = rows[i].j;
+        for (Eigen::Index j = 0; j < n; ++j) {
+            const FtmReference& ri = *rows[i].ref;
+            const FtmReference& rj = *rows[j].ref;
+            double rho = 0.0;
+            if (&ri == &rj) {
+                rho = 1.0;
+            } else if (ri.device == rj.device && tau_s > 0.0) {
+                rho = std::exp(-std::abs(static_cast<double>(ri.epoch_utc_ns - rj.epoch_utc_ns)) * 1e-9 / tau_s);
+            }
+            c(i, j) = rho * rows[i].fix_part.dot(rows[j].fix_part);
+        }
+        c(i, i) += rows[i].var_m2;
+    }
+    return h.transpose() * c.ldlt().solve(h);
+}
+
+}  // namespace
+
+// The bound counts the fix errors as they are correlated (the full C), not
+// through the solver's per-reference inflation, which is an approximation.
 std::optional<double> FtmLocator::position_bound_m(const Eigen::Vector3d& ap_true_enu_m) const {
     if (refs_.size() < 3) return std::nullopt;
     const Problem pb = build(refs_, config_);
     Eigen::VectorXd x = pb.prior_mean;
     x(0) = ap_true_enu_m.x();
     x(1) = ap_true_enu_m.y();
-    Eigen::MatrixXd a;
-    Eigen::VectorXd g;
-    pb.normal(x, Loss::None, a, g);
+    const Eigen::MatrixXd a = pb.prior_info + correlated_information(refs_, pb, x, config_.fix_error_correlation_s);
     const auto ldlt = a.ldlt();
     const auto d = ldlt.vectorD();
     if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) return std::nullopt;

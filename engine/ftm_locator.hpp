@@ -64,6 +64,11 @@ struct FtmLocatorConfig {
     std::size_t min_located_references = 10;   // to count as located: a few fixes' errors averaged
     int max_iterations = 50;
     double tolerance_m = 1e-4;
+    // One device's fix errors are correlated over this (GNSS multipath and
+    // atmosphere; waploc's key of the same name): a reference's fix
+    // covariance is scaled by Σ_j exp(−|t_i − t_j|/τ) over the device's
+    // references, so correlated fixes count about once per τ. 0: independent.
+    double fix_error_correlation_s = 20.0;
 
     bool operator==(const FtmLocatorConfig&) const = default;
 };

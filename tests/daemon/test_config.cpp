@@ -207,6 +207,7 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     EXPECT_EQ(w.locator.policy, seampos::engine::ReferencePolicy::KeepFirst);
     EXPECT_DOUBLE_EQ(w.locator.clock_window_s, 20.0);
     EXPECT_DOUBLE_EQ(w.locator.fix_error_correlation_s, 45.0);
+    EXPECT_DOUBLE_EQ(w.ftm.locator.fix_error_correlation_s, 45.0);  // one receiver, one τ for both locators
     EXPECT_DOUBLE_EQ(w.sync.resync_interval_s, 30.0);
     EXPECT_EQ(w.locator.loss, seampos::engine::RobustLoss::Huber);
     EXPECT_DOUBLE_EQ(w.synced_aps.offset_sigma_ns, 20.0);

@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "engine/ftm_locator.hpp"
@@ -28,17 +29,22 @@ Eigen::Vector3d walk(int i) {
     }
 }
 
-// Ranges from the true positions; the reference fixes carry the fix error.
+// Ranges from the true positions, a reference every 4 s (4 m of walk); the
+// reference fixes carry the fix error, independent between fixes, or
+// Gauss-Markov over fix_tau_s as a GNSS receiver's are.
 std::vector<FtmReference> synthetic(std::mt19937_64& rng, const Eigen::Vector3d& ap, int n,
-                                    Eigen::Vector3d (*path)(int), double outlier_m = 0.0) {
+                                    Eigen::Vector3d (*path)(int), double outlier_m = 0.0, double fix_tau_s = 0.0) {
     std::normal_distribution<double> z(0.0, 1.0);
     std::vector<FtmReference> refs;
+    const double a = fix_tau_s > 0.0 ? std::exp(-4.0 / fix_tau_s) : 0.0;
+    Eigen::Vector2d fix_z(z(rng), z(rng));
     for (int i = 0; i < n; ++i) {
         const Eigen::Vector3d truth = path(i * 4);
+        if (i > 0) fix_z = a * fix_z + std::sqrt(1.0 - a * a) * Eigen::Vector2d(z(rng), z(rng));
         FtmReference r;
         r.device = "d1";
-        r.epoch_utc_ns = i;
-        r.rx_enu_m = truth + Eigen::Vector3d(kFixSigmaM * z(rng), kFixSigmaM * z(rng), 0.0);
+        r.epoch_utc_ns = static_cast<std::int64_t>(i) * 4'000'000'000;
+        r.rx_enu_m = truth + Eigen::Vector3d(kFixSigmaM * fix_z.x(), kFixSigmaM * fix_z.y(), 0.0);
         r.rx_cov_enu_m2 = Eigen::Vector3d(kFixSigmaM * kFixSigmaM, kFixSigmaM * kFixSigmaM, 4.0).asDiagonal();
         const double range = (truth - ap).norm() + kBiasM + kRangeSigmaM * z(rng) + (i == 5 ? outlier_m : 0.0);
         r.ranges.push_back({i, range, kRangeSigmaM * kRangeSigmaM, Eigen::Vector3d::Zero()});
@@ -79,23 +85,46 @@ TEST(FtmLocator, RecoversApAndBiasWithinCovariance) {
     EXPECT_FALSE(s.bias_of("nobody").has_value());
 }
 
-TEST(FtmLocator, NeesOverSeededTrialsIsConsistent) {
+// Mean NEES of [east, north, β] over 60 seeded trials of 30 references.
+double mean_nees(double fix_tau_s, double model_tau_s) {
+    FtmLocatorConfig config;
+    config.fix_error_correlation_s = model_tau_s;
     double nees = 0.0;
     constexpr int kTrials = 60;
     for (int t = 0; t < kTrials; ++t) {
         std::mt19937_64 rng(100 + static_cast<unsigned>(t));
-        const FtmApSolution s = solve_ftm_ap(synthetic(rng, kAp, 30, walk), FtmLocatorConfig{});
-        ASSERT_TRUE(s.valid);
+        const FtmApSolution s = solve_ftm_ap(synthetic(rng, kAp, 30, walk, 0.0, fix_tau_s), config);
+        EXPECT_TRUE(s.valid);
         Eigen::Vector3d e;
         e << (s.ap_enu_m - kAp).head<2>(), s.bias_m(0) - kBiasM;
         Eigen::Matrix3d p;
         p << s.cov_state.topLeftCorner<3, 3>();
         nees += e.dot(p.ldlt().solve(e));
     }
-    nees /= kTrials;
-    // 3 states: mean NEES 3; the 95% band of a 60-trial mean is about [2.4, 3.7].
+    return nees / kTrials;
+}
+
+TEST(FtmLocator, NeesOverSeededTrialsIsConsistent) {
+    // Independent fix errors, modelled as such. 3 states: mean NEES 3; the
+    // 95% band of a 60-trial mean is about [2.4, 3.7].
+    const double nees = mean_nees(0.0, 0.0);
     EXPECT_GT(nees, 2.0);
     EXPECT_LT(nees, 4.2);
+}
+
+// Fix errors Gauss-Markov over 20 s, references 4 s apart: taken as
+// independent they look like fresh looks at the fix error and the solution
+// is overconfident; counted once per correlation time it is not.
+TEST(FtmLocator, CorrelatedFixErrorsAreNotCountedAsIndependent) {
+    const double as_independent = mean_nees(20.0, 0.0);
+    const double correlated = mean_nees(20.0, 20.0);
+    const double on_independent = mean_nees(0.0, 20.0);
+    std::printf("FTM NEES: correlated fixes as independent %.2f, with tau 20 s %.2f; independent fixes with tau 20 s %.2f\n",
+                as_independent, correlated, on_independent);
+    EXPECT_GT(as_independent, 5.0);
+    EXPECT_GT(correlated, 1.5);
+    EXPECT_LT(correlated, 4.2);
+    EXPECT_LT(on_independent, correlated);  // conservative when the errors are in fact independent
 }
 
 TEST(FtmLocator, OutlierIsRejectedAndCounted) {
