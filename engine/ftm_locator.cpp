@@ -340,14 +340,6 @@ const FtmApSolution& FtmLocator::solve_pending() {
 
 namespace {
 
-// L with L·Lᵀ = a fix's covariance; a singular one (a zero up variance) falls
-// back to its diagonal's square roots rather than a failed factor.
-Eigen::Matrix3d fix_factor(const Eigen::Matrix3d& cov) {
-    const Eigen::LLT<Eigen::Matrix3d> llt(cov);
-    if (llt.info() == Eigen::Success) return llt.matrixL();
-    return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
-}
-
 // The Gaussian Fisher information Hᵀ C⁻¹ H of the references at x, with C the
 // ranges' own variances plus their fix errors, correlated as one device's GNSS
 // errors are: ρ_ij = exp(−|t_i − t_j|/τ), through the Cholesky factors of the
@@ -365,7 +357,7 @@ Eigen::MatrixXd correlated_information(const std::vector<FtmReference>& refs, co
     for (const auto& ref : refs) {
         const int k = static_cast<int>(std::lower_bound(pb.devices.begin(), pb.devices.end(), ref.device) -
                                        pb.devices.begin());
-        const Eigen::Matrix3d l = fix_factor(ref.rx_cov_enu_m2);
+        const Eigen::Matrix3d l = covariance_chol(ref.rx_cov_enu_m2);
         for (const auto& sample : ref.ranges) {
             const Eigen::Vector3d rx = ref.rx_enu_m + sample.rx_offset_m;
             const Eigen::Vector3d u = unit_from(pb.ap(x), rx);

@@ -1,5 +1,6 @@
 #include "engine/locate_common.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,12 @@ Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx) 
     const Eigen::Vector3d d = rx - ap;
     const double n = d.norm();
     return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
+}
+
+Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(cov);
+    if (llt.info() == Eigen::Success) return llt.matrixL();
+    return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
 }
 
 double robust_weight(RobustLoss loss, double u, const RobustTuning& t) {

@@ -1,6 +1,7 @@
 // engine/locate_common: pieces the AP locators share (engine/waploc for beacon
 // pseudoranges, engine/ftm_locator for FTM ranges): the line-of-sight unit
-// vector, the robust losses of their IRLS solves, the references' main line
+// vector, the Cholesky factor of a reference fix's covariance, the robust losses
+// of their IRLS solves, the references' main line
 // (a straight walk leaves the AP's side of it open) and HDOP-driven reference
 // replacement (thesis §4.4.2). Pure.
 #pragma once
@@ -29,6 +30,10 @@ struct RobustTuning {
 // Unit vector from the AP to the receiver (∂‖rx − ap‖/∂ap = −los); zero when
 // they coincide, so Jacobians stay finite.
 Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx);
+
+// L with L·Lᵀ = cov (a reference fix's covariance, e = L·z for correlated fix
+// errors); the square root of the diagonal when cov is not positive definite.
+Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov);
 
 // IRLS weight ψ(u)/u and loss ρ(u) of a normalised residual u = r/σ.
 double robust_weight(RobustLoss loss, double u, const RobustTuning& t);

@@ -99,13 +99,6 @@ void add_offset_prior(Problem<N>& pb, const ApSolveInput& in) {
     }
 }
 
-// L with L·Lᵀ = cov; the square root of the diagonal when cov is not positive definite.
-Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov) {
-    const Eigen::LLT<Eigen::Matrix3d> llt(cov);
-    if (llt.info() == Eigen::Success) return llt.matrixL();
-    return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
-}
-
 // The fix errors' correlation between references, computed once per problem
 // (the prior is evaluated at every LM step).
 template <int N>
