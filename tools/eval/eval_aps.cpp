@@ -197,8 +197,9 @@ namespace {
 // A UTC-synced AP's clock error is one draw per setting (docs/sim-wifi.md),
 // common to all its beacons between two settings, and a device that does not
 // observe it (indoors) knows it only to the setting's σ: one row per AP and
-// setting, its beacons averaged (σ²/n) plus c²·σ_setting². A position window
-// that spans a setting holds two independent draws. FTM rows keep their own.
+// setting, its beacons averaged (σ²/n) plus c²·σ_setting² (wifi_fix_bound). A
+// position window that spans a setting holds two independent draws. FTM rows
+// keep their own. The setting of a beacon, by its transmit time:
 std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
     if (!b.t_tx_ap_ns) return 0;
     const auto spec = std::find_if(scenario.aps.begin(), scenario.aps.end(),
@@ -210,40 +211,6 @@ std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
     return since >= 0 ? since / period_ns : -1 - (-since - 1) / period_ns;
 }
 
-void collapse_synced_clock_rows(const std::vector<HeardBeacon>& heard,
-                                const std::map<std::string, Eigen::Vector3d>& ap_truth,
-                                const sim::Scenario& scenario, std::vector<Eigen::Vector3d>& anchors,
-                                std::vector<double>& sigma) {
-    struct Rows {
-        Eigen::Vector3d at;
-        double info = 0.0;  // Σ 1/σ² of the AP's beacons of one setting
-    };
-    std::map<std::pair<std::string, std::int64_t>, Rows> by_setting;
-    std::vector<Eigen::Vector3d> kept_anchors;
-    std::vector<double> kept_sigma;
-    std::size_t i = 0;
-    for (const auto& b : heard) {
-        const auto it = ap_truth.find(upper(b.bssid));
-        if (it == ap_truth.end()) continue;
-        if (b.ftm) {
-            kept_anchors.push_back(anchors[i]);
-            kept_sigma.push_back(sigma[i]);
-        } else {
-            Rows& r = by_setting[{it->first, setting_of(b, scenario)}];
-            r.at = anchors[i];
-            r.info += 1.0 / (sigma[i] * sigma[i]);
-        }
-        ++i;
-    }
-    const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
-    for (const auto& [key, r] : by_setting) {
-        kept_anchors.push_back(r.at);
-        kept_sigma.push_back(std::sqrt(1.0 / r.info + clock_m * clock_m));
-    }
-    anchors = std::move(kept_anchors);
-    sigma = std::move(kept_sigma);
-}
-
 }  // namespace
 
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
@@ -252,13 +219,27 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      bool with_bias) {
     std::vector<Eigen::Vector3d> anchors;
     std::vector<double> sigma;
+    // Synced clocks: one row per (AP, setting), Σ 1/σ² of its beacons.
+    std::map<std::pair<std::string, std::int64_t>, std::pair<Eigen::Vector3d, double>> settings;
+    const bool synced = scenario.wifi.ap_clock == "synced";
     for (const auto& b : heard) {
         const auto it = ap_truth.find(upper(b.bssid));
         if (it == ap_truth.end()) continue;
+        const double s = b.ftm ? scenario.wifi.ftm_sigma_m : beacon_range_sigma_m(scenario, b.freq_mhz);
+        if (synced && !b.ftm) {
+            auto& [at, info] = settings[{it->first, setting_of(b, scenario)}];
+            at = it->second;
+            info += 1.0 / (s * s);
+            continue;
+        }
         anchors.push_back(it->second);
-        sigma.push_back(b.ftm ? scenario.wifi.ftm_sigma_m : beacon_range_sigma_m(scenario, b.freq_mhz));
+        sigma.push_back(s);
     }
-    if (scenario.wifi.ap_clock == "synced") collapse_synced_clock_rows(heard, ap_truth, scenario, anchors, sigma);
+    const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
+    for (const auto& [key, row] : settings) {
+        anchors.push_back(row.first);
+        sigma.push_back(std::sqrt(1.0 / row.second + clock_m * clock_m));
+    }
     if (anchors.empty()) return std::nullopt;
     const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
                                  : engine::crlb::toa_bound(anchors, device_true_m, sigma, 2);

@@ -149,9 +149,8 @@ ApClock ApClock::synced(std::int64_t utc_start_ns, double resync_s, double sync_
                         double step_s, std::int64_t duration_ns, Rng& rng) {
     ApClock clock(0.0, utc_start_ns, h, step_s, duration_ns, rng);
     std::vector<double>& d = clock.drift_ns_;
-    const std::int64_t period_ns = setting_period_ns(resync_s, step_s);
-    const std::size_t per = period_ns > 0 ? static_cast<std::size_t>(std::llround(static_cast<double>(period_ns) / (step_s * 1e9)))
-                                          : d.size();
+    const std::int64_t steps = steps_per_setting(resync_s, step_s);
+    const std::size_t per = steps > 0 ? static_cast<std::size_t>(steps) : d.size();
     for (std::size_t k0 = 0; k0 < d.size(); k0 += per) {
         const double setting_error_ns = sync_sigma_ns * standard_normal(rng);
         const double at_setting = d[k0];
@@ -161,10 +160,12 @@ ApClock ApClock::synced(std::int64_t utc_start_ns, double resync_s, double sync_
 }
 
 // Grid points per setting (at least one, so each setting holds for a step).
+std::int64_t ApClock::steps_per_setting(double resync_s, double step_s) {
+    return resync_s > 0.0 ? std::max<std::int64_t>(1, std::llround(resync_s / step_s)) : 0;
+}
+
 std::int64_t ApClock::setting_period_ns(double resync_s, double step_s) {
-    if (resync_s <= 0.0) return 0;
-    const auto per = std::max<std::int64_t>(1, std::llround(resync_s / step_s));
-    return std::llround(static_cast<double>(per) * step_s * 1e9);
+    return std::llround(static_cast<double>(steps_per_setting(resync_s, step_s)) * step_s * 1e9);
 }
 
 double ApClock::drift_ns(std::int64_t t_ns) const {

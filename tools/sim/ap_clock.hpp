@@ -43,8 +43,10 @@ public:
     // drift runs, counted from the setting. A setting takes effect over one grid step.
     static ApClock synced(std::int64_t utc_start_ns, double resync_s, double sync_sigma_ns, const ClockNoiseH& h,
                           double step_s, std::int64_t duration_ns, Rng& rng);
-    // A synced clock's settings fall on its grid: every this many ns from
-    // utc_start (resync_s rounded to whole steps, at least one); 0 when set once.
+    // A synced clock's settings fall on its grid: every steps_per_setting grid
+    // steps (resync_s rounded to whole steps, at least one), setting_period_ns
+    // ns from utc_start; 0 when set once.
+    static std::int64_t steps_per_setting(double resync_s, double step_s);
     static std::int64_t setting_period_ns(double resync_s, double step_s);
 
     // The AP's clock reading (ns; TSF = this / 1000) at true time t_ns.
