@@ -371,14 +371,17 @@ void ApLocator::start_new_window() {
 // A window whose solution cannot be handed on yet (a short straight walk)
 // stays open rather than handing on a prior it cannot support: with
 // replacement its references keep improving, and the offsets follow the
-// clock's wander however long it lasts. Keep-first's references never change,
-// so such a window restarts after max_window_factor × its length.
+// clock's wander however long it lasts. Keep-first's references never change
+// once its set is full, so such a window restarts max_window_factor × its
+// length after that. (Counted from the window's start, a set whose positions
+// lie 30 m apart never filled in time: docs/waploc.md.)
 void ApLocator::maybe_close_window(std::int64_t t_ns) {
     if (!window_open_ || config_.clock_window_s <= 0.0) return;
     const double age_s = hal::seconds_of(t_ns - t0_ns_);
     if (age_s <= config_.clock_window_s) return;
-    const bool stuck = config_.policy == ReferencePolicy::KeepFirst &&
-                       age_s > config_.clock_window_s * config_.max_window_factor;
+    const bool full = refs_.size() >= config_.max_references;
+    const bool stuck = config_.policy == ReferencePolicy::KeepFirst && full &&
+                       hal::seconds_of(t_ns - full_since_ns_) > config_.clock_window_s * config_.max_window_factor;
     if (window_solution_good() || stuck) {
         start_new_window();
     }
@@ -453,6 +456,7 @@ bool ApLocator::offer_reference(ApReference ref) {
     if (refs_.size() < config_.max_references) {
         refs_.push_back(std::move(ref));
         ++counters_.references_added;
+        if (refs_.size() == config_.max_references) full_since_ns_ = refs_.back().pseudoranges.front().t_rx_ns;
         return true;
     }
     if (config_.policy == ReferencePolicy::KeepFirst || refs_.empty()) {
@@ -462,16 +466,15 @@ bool ApLocator::offer_reference(ApReference ref) {
     return replace_by_hdop(std::move(ref));
 }
 
-// Keep-first keeps its set for good, so the third position must leave the
-// line of the first two (else the AP's side of that line is never resolved).
+// Keep-first keeps its set for good, so the third position must spread the
+// three across their main line (else the AP's side of that line is never
+// resolved), by the same RMS measure the window and located rules read: a
+// set that can never pass them is no set to keep.
 bool ApLocator::keep_first_declines(const ApReference& ref) const {
     if (config_.policy != ReferencePolicy::KeepFirst || refs_.size() != 2) return false;
-    const Eigen::Vector2d a = refs_[0].rx_enu_m.head<2>();
-    const Eigen::Vector2d d = refs_[1].rx_enu_m.head<2>() - a;
-    if (d.norm() <= 0.0) return false;
-    const Eigen::Vector2d v = ref.rx_enu_m.head<2>() - a;
-    const double cross = std::abs(d.x() * v.y() - d.y() * v.x()) / d.norm();
-    return cross < config_.min_cross_spread_m;
+    auto positions = reference_positions();
+    positions.push_back(ref.rx_enu_m);
+    return reference_line(positions).cross_spread_m < config_.min_cross_spread_m;
 }
 
 bool ApLocator::replace_by_hdop(ApReference ref) {

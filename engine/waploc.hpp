@@ -59,7 +59,7 @@ struct ApLocatorConfig {
     double min_prior_rival_gap = 4.5;    // ... whose rival minima (the mirror) cost this much more
     double min_cross_spread_m = 2.0;     // (and, without a prior, references this far off their line,
     double max_prior_curvature = 1.0;    // and ranges near linear over its σ: σ_h²/(2·d) ≤ this × residual RMS)...
-    double max_window_factor = 3.0;      // ...or, keep-first only, once it is this many clock_window_s long
+    double max_window_factor = 3.0;      // ...or, keep-first only, this many clock_window_s after its set filled
     bool allow_3d = false;               // solve the AP height too when the geometry allows
     double min_vertical_spread_m = 3.0;  // reference heights must span this for 3D
     double assumed_up_m = 0.0;           // 2D: AP height relative to the references' mean height
@@ -286,6 +286,7 @@ private:
     std::optional<ApOffsetPrior> offset_prior_;
     bool window_open_ = false;
     std::int64_t t0_ns_ = 0;
+    std::int64_t full_since_ns_ = 0;  // keep-first: when the window's set filled
     std::int64_t anchor_ns_ = 0;
     bool dirty_ = false;
 };

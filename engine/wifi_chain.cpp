@@ -50,8 +50,12 @@ WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base) {
     base.locator.policy = keep_first ? ReferencePolicy::KeepFirst : ReferencePolicy::ReplaceByHdop;
     base.locator.max_references = keep_first ? 3 : 7;
     // Keep-first never revisits its choice: positions 1 s apart on one walk
-    // would pin it to a few metres of line (docs/wifi-chain.md).
-    if (keep_first) base.locator.min_reference_spacing_m = std::max(base.locator.min_reference_spacing_m, 10.0);
+    // would pin it to a few metres of line, and a triangle narrower than this
+    // leaves the mirror open under the clock's wander (docs/wifi-chain.md).
+    if (keep_first) {
+        base.locator.min_reference_spacing_m = std::max(base.locator.min_reference_spacing_m, 30.0);
+        base.locator.min_cross_spread_m = std::max(base.locator.min_cross_spread_m, 10.0);
+    }
     // Tests 1-2: one clock line b0 + b1·t for the run. Tests 3-4 re-synchronise
     // the AP clock every 10 s: the sync filter restarts and waploc starts a new
     // clock window, carrying the position as a prior (docs/waploc.md).

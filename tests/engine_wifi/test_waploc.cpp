@@ -197,12 +197,17 @@ TEST(Waploc, DynamicReplacementNeverIncreasesThePositionBound) {
     EXPECT_LT((loc.solution().ap_enu_m - w.ap).head<2>().norm(), 2.0);
 }
 
-TEST(Waploc, KeepFirstHoldsTheFirstPositions) {
-    World w;
+// Thesis Test 1's locator: the first three positions, kept.
+ApLocatorConfig keep_first_three() {
     ApLocatorConfig cfg;
     cfg.max_references = 3;
     cfg.policy = engine::ReferencePolicy::KeepFirst;
-    ApLocator loc(cfg);
+    return cfg;
+}
+
+TEST(Waploc, KeepFirstHoldsTheFirstPositions) {
+    World w;
+    ApLocator loc(keep_first_three());
     const auto pos = ring(6, 30.0, {0, 0, 3});
     double t = 0.0;
     for (const auto& p : pos)
@@ -211,6 +216,45 @@ TEST(Waploc, KeepFirstHoldsTheFirstPositions) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ(loc.references()[static_cast<std::size_t>(i)].rx_enu_m, pos[static_cast<std::size_t>(i)]);
     EXPECT_EQ(loc.counters().references_declined, 3u * 4u);
     EXPECT_TRUE(loc.solution().valid);
+}
+
+// Keep-first's third position must spread the three by the RMS measure the
+// window and located rules read: (40, -20) lies 20 m off the first two's
+// line, which the old rule took, but the three spread only 3.4 m RMS.
+TEST(Waploc, KeepFirstTakesOnlyAThirdPositionThatSpreadsTheSet) {
+    World w;
+    ApLocatorConfig cfg = keep_first_three();
+    cfg.min_cross_spread_m = 10.0;
+    ApLocator loc(cfg);
+    const std::vector<Eigen::Vector3d> pos{{-40, -40, 1.5}, {-10, -40, 1.5}, {20, -40, 1.5},
+                                           {40, -20, 1.5}, {-10, 0, 1.5}, {-25, -10, 1.5}};
+    double t = 0.0;
+    for (const auto& p : pos)
+        for (int k = 0; k < 4; ++k, t += 0.1) loc.add(w.observe("sp1", p, t));
+    ASSERT_EQ(loc.references().size(), 3u);
+    EXPECT_EQ(loc.references()[2].rx_enu_m, pos[4]);  // 11.1 m RMS with the first two
+    EXPECT_GE(engine::reference_line(loc.reference_positions()).cross_spread_m, 10.0);
+    EXPECT_EQ(loc.counters().references_declined, 3u * 4u);
+}
+
+// A keep-first window is judged once its set is full: positions 40 s apart
+// would otherwise see a 10 s window restarted (at 3 × its length) at its
+// second position, and the three would never be one set.
+TEST(Waploc, KeepFirstWindowWaitsForItsSetToFill) {
+    World w;
+    ApLocatorConfig cfg = keep_first_three();
+    cfg.clock_window_s = 10.0;
+    ApLocator loc(cfg);
+    loc.set_drift_prior(kC * w.rate_ppb * 1e-9, 0.01);
+    const std::vector<Eigen::Vector3d> pos{{-40, -40, 1.5}, {-10, -40, 1.5}, {-25, 0, 1.5}};
+    for (int i = 0; i < 2; ++i) {
+        for (int k = 0; k < 10; ++k) loc.add(w.observe("sp1", pos[static_cast<std::size_t>(i)], 40.0 * i + 0.1 * k));
+    }
+    loc.add(w.observe("sp1", pos[2], 80.0));
+    EXPECT_EQ(loc.counters().windows, 1u);
+    EXPECT_EQ(loc.references().size(), 3u);
+    ASSERT_TRUE(loc.solution().valid);
+    EXPECT_LT((loc.solution().ap_enu_m - w.ap).head<2>().norm(), 5.0);
 }
 
 TEST(Waploc, PseudorangesFromOnePositionAloneCannotSolve) {

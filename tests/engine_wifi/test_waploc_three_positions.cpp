@@ -1,13 +1,16 @@
 // Why Table 4-1's single-phone tests 1 and 3 (three reference positions kept
-// from the start) locate no AP, in the locator's own Cramér-Rao bound on the
-// scenario's walk: the first three fixes cannot, the best three could, but
-// choosing those needs the AP's position (docs/wifi-chain.md "Three positions").
+// from the start) locate no AP where the AP clocks run free (their offset and
+// rate unknown: scenarios/table4-1-single-gnss.toml), in the locator's own
+// Cramér-Rao bound on the scenario's walk: keep-first's three cannot, the best
+// three could, but choosing those needs the AP's position (docs/wifi-chain.md
+// "Three positions"). Clocks set to UTC, as the thesis's are, change that.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "engine/waploc.hpp"
@@ -33,13 +36,16 @@ Eigen::Vector3d walk_enu_m(double t_s) {
 
 // The bound for references at the fixes of these epochs (s into the walk),
 // with the engine's drift prior σ (its walking radial-speed allowance).
-double bound_m(const std::vector<double>& epochs_s, const Eigen::Vector3d& ap_m, double drift_sigma_mps) {
+// An offset prior: the AP clock set to UTC (engine/waploc ApOffsetPrior).
+double bound_m(const std::vector<double>& epochs_s, const Eigen::Vector3d& ap_m, double drift_sigma_mps,
+               const std::optional<engine::ApOffsetPrior>& utc = std::nullopt) {
     engine::ApLocatorConfig config;
     config.policy = engine::ReferencePolicy::KeepFirst;
     config.max_references = epochs_s.size();
     config.min_cross_spread_m = 0.0;  // the bound of any set, collinear ones included
     engine::ApLocator locator(config);
     locator.set_drift_prior(0.0, drift_sigma_mps);
+    if (utc) locator.set_offset_prior(*utc);
     for (double epoch_s : epochs_s) {
         const std::int64_t fix_ns = kEpoch0Ns + std::llround(epoch_s * 1e9);
         for (int k = 0; k < kBeaconsPerFix; ++k) {
@@ -87,15 +93,47 @@ BestTriple best_three(const Eigen::Vector3d& ap_m, double drift_sigma_mps) {
 
 const std::vector<Eigen::Vector3d> kAps{{-20, -20, 3}, {20, -20, 3}, {20, 20, 3}, {-20, 20, 3}};
 
-// Keep-first's three (the first fix, the next one 10 m on, the first one 2 m off
-// that line: after the first corner) cannot locate any AP within the located σ.
-TEST(WaplocThreePositions, TheFirstThreeFixesOfTheWalkBoundNoApWithinTheLocatedSigma) {
+// Keep-first's three (engine::waploc_thesis_test: the first fix, the next one
+// 30 m on, the first that spreads the three 10 m RMS across their line: on the
+// far side, at 171 s) cannot locate any AP within the located σ on a free clock.
+TEST(WaplocThreePositions, KeepFirstsThreeFixesOfTheWalkBoundNoApWithinTheLocatedSigma) {
     const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
-    const std::vector<double> first_three{0, 10, 82};
+    const std::vector<double> first_three{0, 30, 171};
+    std::vector<Eigen::Vector3d> at;
+    for (double t : first_three) at.push_back(walk_enu_m(t));
+    const auto preset = engine::waploc_thesis_test(1).locator;
+    ASSERT_GE(engine::reference_line(at).cross_spread_m, preset.min_cross_spread_m);
+    ASSERT_LT(engine::reference_line({at[0], at[1], walk_enu_m(170)}).cross_spread_m, preset.min_cross_spread_m);
+    ASSERT_GE((at[1] - at[0]).norm(), preset.min_reference_spacing_m);
     for (const auto& ap : kAps) {
         const double bound = bound_m(first_three, ap, engine::kWalkingRadialSpeedMps);
-        std::printf("AP (%+.0f, %+.0f): fixes at 0, 10, 82 s: bound %.2f m\n", ap.x(), ap.y(), bound);
+        std::printf("AP (%+.0f, %+.0f): fixes at 0, 30, 171 s: bound %.2f m\n", ap.x(), ap.y(), bound);
         EXPECT_GT(bound, located_sigma_m);
+    }
+}
+
+// The thesis's WAP clocks are set to UTC (§4.5.3; scenarios
+// table4-1-single-*-synced): set once to GNSS time's 6 ns, the rate known to
+// the engine's default 1 ppb (0.3 m/s), the same three bound every AP within
+// the located σ; so do clocks set every 10 s (held: 9.4 ns, τ 10 s, the
+// eval's configuration of table4-1-single-gnss-resynced). Network time's
+// 58.7 ns settings (17.6 m) do not when set every 10 s (each reference its own
+// error: 23-52 m), and bound only two of the four within it when set once.
+TEST(WaplocThreePositions, OnClocksSetToGnssTimeKeepFirstsThreeBoundEveryApWithinTheLocatedSigma) {
+    const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
+    const std::vector<double> first_three{0, 30, 171};
+    const double rate_mps = engine::SyncedApClocks{}.rate_sigma_ppb * 1e-9 * engine::kSpeedOfLightMps;
+    for (const auto& ap : kAps) {
+        const double once = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 6.0, 0.0});
+        const double held = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 9.43, 10.0});
+        const double network_once = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 58.7, 0.0});
+        const double network = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 59.15, 10.0});
+        std::printf("AP (%+.0f, %+.0f): fixes at 0, 30, 171 s: bound %.2f m set once, %.2f m held; to network "
+                    "time %.2f m, %.2f m\n",
+                    ap.x(), ap.y(), once, held, network_once, network);
+        EXPECT_LT(once, located_sigma_m);
+        EXPECT_LT(held, located_sigma_m);
+        EXPECT_GT(network, located_sigma_m);
     }
 }
 

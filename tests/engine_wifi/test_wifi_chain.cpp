@@ -328,6 +328,8 @@ TEST(WifiChain, ThesisPresets) {
     const auto t1 = engine::waploc_thesis_test(1);
     EXPECT_EQ(t1.locator.policy, engine::ReferencePolicy::KeepFirst);
     EXPECT_EQ(t1.locator.max_references, 3u);
+    EXPECT_DOUBLE_EQ(t1.locator.min_reference_spacing_m, 30.0);
+    EXPECT_DOUBLE_EQ(t1.locator.min_cross_spread_m, 10.0);
     EXPECT_FALSE(t1.track_after_lock);
     const auto t4 = engine::waploc_thesis_test(4);
     EXPECT_EQ(t4.locator.policy, engine::ReferencePolicy::ReplaceByHdop);
