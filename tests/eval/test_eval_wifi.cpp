@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/wifi_chain.hpp"
 #include "eval_support.hpp"
 #include "tools/eval/eval.hpp"
 #include "tools/sim/simulate.hpp"
@@ -156,6 +157,28 @@ TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
         ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
         EXPECT_NEAR(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6) << t;
     }
+}
+
+// A located AP's bound is that of the locator state that placed it. Test 3's
+// keep-first window places the four APs at about 160 s, and the window
+// restarts 30 s later with nothing handed on; the record keeps its location,
+// and the fresh window's bound (hundreds of metres) is not that location's.
+TEST(EvalWifiOptions, ALocationKeepsTheBoundOfTheStateThatPlacedIt) {
+    test::EvalTempDir dir;
+    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
+    s.duration_s = 230.0;
+    sim::simulate(s, {}, dir.path() / "rec");
+    const json e = eval::evaluate_recording(dir.path() / "rec", {});
+    const json& aps = e["wifi_tests"]["3"]["aps"];
+    int located = 0;
+    for (const auto& ap : aps) {
+        if (ap["samples"].get<int>() == 0) continue;
+        ++located;
+        ASSERT_TRUE(ap["crlb_rms_m"].is_number()) << ap["bssid"];
+        EXPECT_LT(ap["crlb_rms_m"].get<double>(), engine::WifiChainConfig{}.max_located_sigma_m) << ap["bssid"];
+        EXPECT_EQ(ap["bound_samples"], ap["samples"]) << ap["bssid"];
+    }
+    EXPECT_GE(located, 3);
 }
 
 TEST_F(EvalWifi, FreeRunningApClocksAreNotTakenAsSynced) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <map>
 #include <memory>
 #include <queue>
 #include <utility>
@@ -56,6 +57,15 @@ struct Device {
     std::deque<Beacon> beacons;       // the last window_ns of beacons (WiFi fix bounds)
     std::int64_t window_ns = 0;
     std::optional<std::int64_t> last_second;  // UTC second last sampled
+    // A located AP's bound is that of the locator state that placed it: a
+    // record keeps its location while the locator moves on (a new clock
+    // window, a solution that does not count), and that state's bound is not
+    // the location's.
+    struct LocatedBound {
+        Eigen::Vector3d ap_enu_m = Eigen::Vector3d::Zero();
+        std::optional<double> bound_m;
+    };
+    std::map<std::string, LocatedBound> located_bounds;
 
     // Runs the replay driver until it has emitted something or is finished.
     bool fill() {
@@ -161,12 +171,18 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
     d.last_second = second;
     const std::size_t estimates_from = run.ap_estimate_samples.size();
     sample_estimates(second * hal::kNsPerSecond, d, run, options);
-    // A TOA-located AP's bound is its estimate's: computed once.
-    const auto toa_bound = [&](const std::string& bssid, const engine::ApLocator& locator, const Eigen::Vector3d& truth) {
-        for (std::size_t i = estimates_from; i < run.ap_estimate_samples.size(); ++i) {
-            if (run.ap_estimate_samples[i].bssid == bssid) return run.ap_estimate_samples[i].bound_m;
+    // A TOA-located AP's bound: the locator's when the location changed (its
+    // estimate sample's, computed once), kept while the location stays.
+    const auto toa_bound = [&](const std::string& bssid, const engine::ApLocator& locator, const Eigen::Vector3d& truth,
+                               const Eigen::Vector3d& located_m) {
+        auto& kept = d.located_bounds[bssid];
+        if (kept.bound_m && kept.ap_enu_m == located_m) return kept.bound_m;
+        kept = {located_m, std::nullopt};
+        for (std::size_t i = estimates_from; i < run.ap_estimate_samples.size() && !kept.bound_m; ++i) {
+            if (run.ap_estimate_samples[i].bssid == bssid) kept.bound_m = run.ap_estimate_samples[i].bound_m;
         }
-        return locator.position_bound_m(truth);
+        if (!kept.bound_m) kept.bound_m = locator.position_bound_m(truth);
+        return kept.bound_m;
     };
     for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
         if (!rec.location.valid) continue;
@@ -177,7 +193,7 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
         if (truth != options.ap_truth.end() && rec.location_source == engine::ApLocationSource::Ftm && ftm) {
             s.bound_m = ftm->position_bound_m(truth->second);
         } else if (truth != options.ap_truth.end() && locator != nullptr) {
-            s.bound_m = toa_bound(s.bssid, *locator, truth->second);
+            s.bound_m = toa_bound(s.bssid, *locator, truth->second, rec.location.ap_enu_m);
         }
         run.ap_samples.push_back(std::move(s));
     }
