@@ -258,7 +258,11 @@ TEST(WriterPcap, KilledWriterLeavesWholeRecordsUpToAPageCut) {
         // a page boundary (docs/recording-pcap.md). Anything else is a framing bug.
         if (whole != bytes.size()) {
             EXPECT_EQ(bytes.size() % 4096, 0u) << "round " << round << ": torn tail not at a page boundary";
-            EXPECT_LT(bytes.size() - whole, kPcapRecordHeaderBytes + 64u) << "round " << round;
+            // Less than one record: the longest the child writes has a 31-byte SSID
+            // (93 bytes with its header; a bound of header + 64 failed when the
+            // cut fell in a long record's last 13 bytes).
+            EXPECT_LT(bytes.size() - whole, kPcapRecordHeaderBytes + beacon_frame(0, std::string(31, 's')).size())
+                << "round " << round;
             ++torn;
         }
         std::size_t read = 0;
