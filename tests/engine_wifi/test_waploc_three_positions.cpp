@@ -93,12 +93,23 @@ BestTriple best_three(const Eigen::Vector3d& ap_m, double drift_sigma_mps) {
 
 const std::vector<Eigen::Vector3d> kAps{{-20, -20, 3}, {20, -20, 3}, {20, 20, 3}, {-20, 20, 3}};
 
+// The fixes keep-first keeps on this walk (engine::waploc_thesis_test(1)).
+const std::vector<double> kKeepFirstEpochsS{0, 30, 171};
+
+// A clock held to UTC by settings every resync_s, each off by setting_sigma_ns:
+// its σ between settings adds the scenarios' white-FM wander (h0 × scale
+// 1.06e-17) over one interval, as seampos eval configures it.
+engine::ApOffsetPrior held_clock(double setting_sigma_ns, double resync_s) {
+    const double wander_ns = std::sqrt(1.06e-17 / 2.0 * resync_s) * 1e9;
+    return {0.0, std::hypot(setting_sigma_ns, wander_ns), resync_s};
+}
+
 // Keep-first's three (engine::waploc_thesis_test: the first fix, the next one
 // 30 m on, the first that spreads the three 10 m RMS across their line: on the
 // far side, at 171 s) cannot locate any AP within the located σ on a free clock.
 TEST(WaplocThreePositions, KeepFirstsThreeFixesOfTheWalkBoundNoApWithinTheLocatedSigma) {
     const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
-    const std::vector<double> first_three{0, 30, 171};
+    const std::vector<double>& first_three = kKeepFirstEpochsS;
     std::vector<Eigen::Vector3d> at;
     for (double t : first_three) at.push_back(walk_enu_m(t));
     const auto preset = engine::waploc_thesis_test(1).locator;
@@ -121,13 +132,13 @@ TEST(WaplocThreePositions, KeepFirstsThreeFixesOfTheWalkBoundNoApWithinTheLocate
 // error: 23-52 m), and bound only two of the four within it when set once.
 TEST(WaplocThreePositions, OnClocksSetToGnssTimeKeepFirstsThreeBoundEveryApWithinTheLocatedSigma) {
     const double located_sigma_m = engine::WifiChainConfig{}.max_located_sigma_m;
-    const std::vector<double> first_three{0, 30, 171};
+    const std::vector<double>& first_three = kKeepFirstEpochsS;
     const double rate_mps = engine::SyncedApClocks{}.rate_sigma_ppb * 1e-9 * engine::kSpeedOfLightMps;
     for (const auto& ap : kAps) {
         const double once = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 6.0, 0.0});
-        const double held = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 9.43, 10.0});
+        const double held = bound_m(first_three, ap, rate_mps, held_clock(6.0, 10.0));
         const double network_once = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 58.7, 0.0});
-        const double network = bound_m(first_three, ap, rate_mps, engine::ApOffsetPrior{0.0, 59.15, 10.0});
+        const double network = bound_m(first_three, ap, rate_mps, held_clock(58.7, 10.0));
         std::printf("AP (%+.0f, %+.0f): fixes at 0, 30, 171 s: bound %.2f m set once, %.2f m held; to network "
                     "time %.2f m, %.2f m\n",
                     ap.x(), ap.y(), once, held, network_once, network);

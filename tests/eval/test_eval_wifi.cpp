@@ -142,15 +142,21 @@ TEST(EvalWifiOptions, MaxReferencesOverridesTheMainRunOnly) {
     EXPECT_EQ(e["wifi_tests"]["1"]["config"]["max_references"], 3);
 }
 
+// The evaluation of the first duration_s of one phone's walk past APs whose
+// clocks are set to GNSS time every 10 s (Table 4-1 tests 3-4).
+json evaluate_resynced_single(double duration_s) {
+    test::EvalTempDir dir;
+    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
+    s.duration_s = duration_s;
+    sim::simulate(s, {}, dir.path() / "rec");
+    return eval::evaluate_recording(dir.path() / "rec", {});
+}
+
 // A scenario whose AP clocks are set to UTC configures the engine as their
 // owner would: the setting's error with the white-FM wander until the next
 // setting (6 ns and 7.28 ns at 10 s), and the resync interval as the time constant.
 TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
-    test::EvalTempDir dir;
-    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
-    s.duration_s = 20.0;
-    sim::simulate(s, {}, dir.path() / "rec");
-    const json e = eval::evaluate_recording(dir.path() / "rec", {});
+    const json e = evaluate_resynced_single(20.0);
     const double want = std::hypot(6.0, std::sqrt(1.06e-17 / 2.0 * 10.0) * 1e9);
     EXPECT_NEAR(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6);
     for (const char* t : {"3", "4"}) {
@@ -164,11 +170,7 @@ TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
 // restarts 30 s later with nothing handed on; the record keeps its location,
 // and the fresh window's bound (hundreds of metres) is not that location's.
 TEST(EvalWifiOptions, ALocationKeepsTheBoundOfTheStateThatPlacedIt) {
-    test::EvalTempDir dir;
-    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
-    s.duration_s = 230.0;
-    sim::simulate(s, {}, dir.path() / "rec");
-    const json e = eval::evaluate_recording(dir.path() / "rec", {});
+    const json e = evaluate_resynced_single(230.0);
     const json& aps = e["wifi_tests"]["3"]["aps"];
     int located = 0;
     for (const auto& ap : aps) {
