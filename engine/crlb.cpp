@@ -71,6 +71,25 @@ PositionBound pseudorange_bound(const std::vector<Eigen::Vector3d>& anchors_m,
     return bound_from_jacobian(range_jacobian(anchors_m, position_m, dims, true), sigma_m, dims);
 }
 
+PositionBound common_error_bound(const std::vector<Eigen::Vector3d>& anchors_m,
+                                 const Eigen::Vector3d& position_m, const std::vector<double>& sigma_m,
+                                 const std::vector<bool>& common, double common_sigma_m, int dims) {
+    if (!(common_sigma_m > 0.0)) return toa_bound(anchors_m, position_m, sigma_m, dims);
+    const Eigen::MatrixXd ranges = range_jacobian(anchors_m, position_m, dims, true);
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(ranges.rows() + 1, ranges.cols());
+    h.topRows(ranges.rows()) = ranges;
+    for (Eigen::Index i = 0; i < ranges.rows(); ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (k >= common.size() || !common[k]) h(i, dims) = 0.0;
+    }
+    // The prior on the shared error is one more measurement of it.
+    h(ranges.rows(), dims) = 1.0;
+    std::vector<double> sigma(sigma_m);
+    sigma.resize(anchors_m.size(), 0.0);
+    sigma.push_back(common_sigma_m);
+    return bound_from_jacobian(h, sigma, dims);
+}
+
 Eigen::Vector3d line_of_sight_enu(const AzEl& sat) {
     const double az = sat.azimuth_deg * std::numbers::pi / 180.0;
     const double el = sat.elevation_deg * std::numbers::pi / 180.0;

@@ -45,6 +45,14 @@ PositionBound pseudorange_bound(const std::vector<Eigen::Vector3d>& anchors_m,
                                 const Eigen::Vector3d& position_m,
                                 const std::vector<double>& sigma_m, int dims = 3);
 
+// TOA ranges whose rows marked `common` share one clock error c ~ N(0, common_sigma_m²)
+// (APs all set to one reference clock, the thesis's Net-time): the error is a bias
+// column on those rows with that prior. common_sigma_m → 0 is toa_bound; → ∞ is an
+// unknown bias on those rows.
+PositionBound common_error_bound(const std::vector<Eigen::Vector3d>& anchors_m,
+                                 const Eigen::Vector3d& position_m, const std::vector<double>& sigma_m,
+                                 const std::vector<bool>& common, double common_sigma_m, int dims = 2);
+
 // A satellite direction: azimuth clockwise from true north, elevation above the horizon.
 struct AzEl {
     double azimuth_deg = 0.0;

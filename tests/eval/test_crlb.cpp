@@ -68,6 +68,31 @@ TEST(Crlb, PseudorangeBiasCostsAccuracyAgainstSynchronisedRanges) {
     EXPECT_GT(pr.rmse_m, toa.rmse_m);
 }
 
+TEST(Crlb, ACommonClockErrorLiesBetweenSynchronisedRangesAndAnUnknownBias) {
+    // Off the centre, so a common error moves the fix (at the centre it cancels).
+    const std::vector<Eigen::Vector3d> anchors{{10, 10, 0}, {-10, 10, 0}, {-10, -10, 0}, {10, -10, 0}};
+    const Eigen::Vector3d p{4, -3, 0};
+    const std::vector<double> sigma(4, 2.0);
+    const std::vector<bool> all(4, true);
+    const double toa = toa_bound(anchors, p, sigma).horizontal_rmse_m;
+    const double free = pseudorange_bound(anchors, p, sigma, 2).horizontal_rmse_m;
+    ASSERT_LT(toa, free);
+    EXPECT_DOUBLE_EQ(common_error_bound(anchors, p, sigma, all, 0.0).horizontal_rmse_m, toa);
+    EXPECT_NEAR(common_error_bound(anchors, p, sigma, all, 1e-3).horizontal_rmse_m, toa, 1e-6);
+    EXPECT_NEAR(common_error_bound(anchors, p, sigma, all, 1e6).horizontal_rmse_m, free, 1e-6);
+    double previous = toa;
+    for (double common_m : {1.0, 5.0, 17.6, 100.0}) {
+        const auto b = common_error_bound(anchors, p, sigma, all, common_m);
+        ASSERT_TRUE(b.bounded);
+        EXPECT_GT(b.horizontal_rmse_m, previous) << common_m;
+        EXPECT_LT(b.horizontal_rmse_m, free) << common_m;
+        EXPECT_LT(b.bias_sigma_m, common_m) << common_m;  // the ranges say something of it
+        previous = b.horizontal_rmse_m;
+    }
+    // Rows outside the shared clock (FTM) do not see it: none shared is toa_bound.
+    EXPECT_NEAR(common_error_bound(anchors, p, sigma, std::vector<bool>(4, false), 17.6).horizontal_rmse_m, toa, 1e-9);
+}
+
 TEST(Crlb, LineOfSightFollowsAzimuthFromNorthClockwise) {
     const Eigen::Vector3d east = line_of_sight_enu({90.0, 0.0});
     EXPECT_NEAR(east.x(), 1.0, 1e-12);

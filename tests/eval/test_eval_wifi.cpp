@@ -144,13 +144,15 @@ TEST(EvalWifiOptions, MaxReferencesOverridesTheMainRunOnly) {
 
 // The evaluation of the first duration_s of one phone's walk past APs whose
 // clocks are set to GNSS time every 10 s (Table 4-1 tests 3-4).
-json evaluate_resynced_single(double duration_s) {
+json evaluate_single(const char* scenario, double duration_s) {
     test::EvalTempDir dir;
-    sim::Scenario s = sim::load_scenario(sim::find_scenario("table4-1-single-gnss-resynced"));
+    sim::Scenario s = sim::load_scenario(sim::find_scenario(scenario));
     s.duration_s = duration_s;
     sim::simulate(s, {}, dir.path() / "rec");
     return eval::evaluate_recording(dir.path() / "rec", {});
 }
+
+json evaluate_resynced_single(double duration_s) { return evaluate_single("table4-1-single-gnss-resynced", duration_s); }
 
 // A scenario whose AP clocks are set to UTC configures the engine as their
 // owner would: the setting's error with the white-FM wander until the next
@@ -162,6 +164,20 @@ TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
     for (const char* t : {"3", "4"}) {
         ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
         EXPECT_NEAR(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6) << t;
+        EXPECT_EQ(e["wifi_tests"][t]["config"]["synced_ap_correlation_s"].get<double>(), 10.0) << t;
+    }
+}
+
+// Net-time: APs set every 10 s to one reference clock copy its static offset
+// from UTC and its drift, so the engine takes them as set once, to the
+// reference's 58.7 ns, not as held on UTC between settings.
+TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
+    const json e = evaluate_single("table4-1-single-network-resynced", 20.0);
+    EXPECT_DOUBLE_EQ(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), 58.7);
+    for (const char* t : {"3", "4"}) {
+        ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
+        EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), 58.7) << t;
+        EXPECT_EQ(e["wifi_tests"][t]["config"]["synced_ap_correlation_s"].get<double>(), 0.0) << t;
     }
 }
 

@@ -218,6 +218,42 @@ TEST(ApClock, SyncedClockReadsUtcPlusTheSettingErrorAndTheDriftSinceIt) {
     }
 }
 
+// Net-time (§4.5.3): every AP set to one reference WAP's clock. Each setting
+// takes the reference's error from UTC at that instant, so all APs share it, and
+// it moves only as the reference drifts: not a fresh draw at each setting.
+TEST(ApClock, ClocksSetToOneReferenceShareItsErrorAtEverySetting) {
+    constexpr std::int64_t kUtc0 = 1'428'912'000'000'000'000;
+    constexpr std::int64_t kSecond = 1'000'000'000;
+    constexpr double kStep = 0.1024;
+    ClockNoiseH quiet;
+    quiet.scale = 0.0;
+    ClockNoiseH noisy;  // the Table 4-1 scenarios' DWC levels
+    noisy.scale = 1e-7;
+    noisy.h0 = 1.06e-10;
+    noisy.hm1 = 1e-13;
+    noisy.hm2 = 7e-17;
+    Rng ref_rng = make_rng(3, "apreference", 0);
+    const ReferenceClock reference(58.7, noisy, kStep, 200 * kSecond, ref_rng);
+    const double offset_ns = reference.error_ns(0);
+    EXPECT_GT(std::abs(offset_ns), 1.0);  // a draw of N(0, 58.7 ns), static
+    std::vector<ApClock> aps;
+    for (int a = 0; a < 3; ++a) {
+        Rng rng = make_rng(3, "apclock", static_cast<std::uint64_t>(a));
+        aps.push_back(ApClock::synced(kUtc0, 10.0, 58.7, quiet, kStep, 200 * kSecond, rng, &reference));
+    }
+    double moved_ns = 0.0;
+    for (int k = 0; k < 19; ++k) {
+        const std::int64_t grid = std::llround(k * 98 * kStep * 1e9);  // each setting's grid point
+        const std::int64_t t = grid + kSecond;                        // clear of the one-step ramp
+        const double want = reference.error_ns(grid);
+        for (const ApClock& ap : aps) EXPECT_NEAR(static_cast<double>(ap.read_ns(t) - kUtc0 - t), want, 1.0) << k;
+        moved_ns = std::max(moved_ns, std::abs(want - offset_ns));
+    }
+    // The reference drifts (ns over minutes), far less than a fresh 58.7 ns draw would move.
+    EXPECT_GT(moved_ns, 0.1);
+    EXPECT_LT(moved_ns, 40.0);
+}
+
 TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     EXPECT_FALSE(parse_wifi_spec(nullptr, "s.toml").enabled);
     const auto t = toml::parse(R"(
@@ -230,6 +266,7 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
         ap_clock = "synced"
         ap_resync_s = 10
         ap_sync_sigma_ns = 6
+        ap_sync_source = "reference-ap"
         [channel_freq_mhz]
         6 = 2437.0
     )");
@@ -245,6 +282,8 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     EXPECT_EQ(s.ap_clock, "synced");
     EXPECT_EQ(s.ap_resync_s, 10.0);
     EXPECT_EQ(s.ap_sync_sigma_ns, 6.0);
+    EXPECT_EQ(s.ap_sync_source, "reference-ap");
+    EXPECT_EQ(parse_wifi_spec(nullptr, "s.toml").ap_sync_source, "utc");
     EXPECT_EQ(s.channel_freq_mhz.at(6), 2437.0);
     const auto expect_error = [](const char* text, const std::string& key) {
         const auto bad = toml::parse(text);
@@ -257,6 +296,7 @@ TEST(WifiSpecParse, DefaultsKeysAndErrorsNamingTheKey) {
     };
     expect_error("sensitivty_dbm = -80", "sensitivty_dbm");
     expect_error("time_reference = \"ntp\"", "time_reference");
+    expect_error("ap_sync_source = \"ntp\"", "ap_sync_source");
     expect_error("h0 = -1.0", "h0");
     expect_error("ap_clock = \"gps\"", "ap_clock");
     expect_error("ap_sync_sigma_ns = -1", "ap_sync_sigma_ns");

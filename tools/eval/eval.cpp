@@ -177,10 +177,17 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
 // A scenario whose AP clocks are synced to UTC is a deployment whose owner
 // knows it: the engine is configured with the discipline's σ (each setting's
 // error, and the white-FM wander until the next) and, when the clocks are set
-// again and again, its time constant (docs/eval.md).
+// again and again, its time constant. Clocks that all follow one reference
+// clock (Net-time) are, to the engine, set once (docs/eval.md).
 engine::SyncedApClocks synced_aps_of(const sim::Scenario& s) {
     engine::SyncedApClocks out;
     if (s.wifi.ap_clock != "synced") return out;
+    if (s.wifi.ap_sync_source == "reference-ap") {
+        // Every setting copies one reference clock, whose offset from UTC is static
+        // and whose drift runs on: to the engine, a clock set to UTC once.
+        out.offset_sigma_ns = std::max(1.0, s.wifi.ap_sync_sigma_ns);
+        return out;
+    }
     const double wander_s2 = s.wifi.clock_noise.h0 * s.wifi.clock_noise.scale / 2.0 * s.wifi.ap_resync_s;
     out.offset_sigma_ns = std::max(1.0, std::hypot(s.wifi.ap_sync_sigma_ns, std::sqrt(wander_s2) * 1e9));
     out.correlation_s = s.wifi.ap_resync_s;
@@ -202,7 +209,8 @@ json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
             {"policy", l.policy == engine::ReferencePolicy::KeepFirst ? "keep-first" : "replace-by-hdop"},
             {"max_references", l.max_references}, {"clock_window_s", l.clock_window_s},
             {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()},
-            {"synced_ap_sigma_ns", r.wifi.synced_aps.offset_sigma_ns}};
+            {"synced_ap_sigma_ns", r.wifi.synced_aps.offset_sigma_ns},
+            {"synced_ap_correlation_s", r.wifi.synced_aps.correlation_s}};
 }
 
 std::vector<ApSample> all_samples(const ReplayRun& run, std::vector<ApSample> DeviceRun::*which) {

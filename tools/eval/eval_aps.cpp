@@ -211,6 +211,19 @@ std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
     return since >= 0 ? since / period_ns : -1 - (-since - 1) / period_ns;
 }
 
+// APs all set to one reference clock (Net-time): its error from UTC is one
+// draw, common to every beacon of the fix (its drift over a fix window is a
+// few ns), so a bias with that prior, or unknown when the device solves its own.
+std::optional<double> shared_reference_bound(const std::vector<Eigen::Vector3d>& anchors,
+                                             const Eigen::Vector3d& device_true_m, const std::vector<double>& sigma,
+                                             const std::vector<bool>& on_reference, double clock_m, bool with_bias) {
+    if (anchors.empty()) return std::nullopt;
+    const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
+                                 : engine::crlb::common_error_bound(anchors, device_true_m, sigma, on_reference, clock_m, 2);
+    if (!bound.bounded) return std::nullopt;
+    return engine::crlb::finite(bound.horizontal_rmse_m);
+}
+
 }  // namespace
 
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
@@ -222,11 +235,13 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
     // Synced clocks: one row per (AP, setting), Σ 1/σ² of its beacons.
     std::map<std::pair<std::string, std::int64_t>, std::pair<Eigen::Vector3d, double>> settings;
     const bool synced = scenario.wifi.ap_clock == "synced";
+    const bool shared_reference = synced && scenario.wifi.ap_sync_source == "reference-ap";
+    std::vector<bool> on_reference;
     for (const auto& b : heard) {
         const auto it = ap_truth.find(upper(b.bssid));
         if (it == ap_truth.end()) continue;
         const double s = b.ftm ? scenario.wifi.ftm_sigma_m : beacon_range_sigma_m(scenario, b.freq_mhz);
-        if (synced && !b.ftm) {
+        if (synced && !b.ftm && !shared_reference) {
             auto& [at, info] = settings[{it->first, setting_of(b, scenario)}];
             at = it->second;
             info += 1.0 / (s * s);
@@ -234,8 +249,10 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
         }
         anchors.push_back(it->second);
         sigma.push_back(s);
+        on_reference.push_back(shared_reference && !b.ftm);
     }
     const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
+    if (shared_reference) return shared_reference_bound(anchors, device_true_m, sigma, on_reference, clock_m, with_bias);
     for (const auto& [key, row] : settings) {
         anchors.push_back(row.first);
         sigma.push_back(std::sqrt(1.0 / row.second + clock_m * clock_m));

@@ -101,7 +101,8 @@ double beacon_range_sigma_m(const sim::Scenario& scenario, std::optional<int> fr
 // adds a device clock-bias column. APs not in `ap_truth` carry nothing.
 // With UTC-synced AP clocks ([wifi] ap_clock = "synced") each AP's beacons of
 // one clock setting (by their transmit time) make one row that adds that
-// setting's error, common to them.
+// setting's error, common to them; when they all follow one reference clock
+// (ap_sync_source = "reference-ap") its error is common to every beacon.
 // Empty when unbounded.
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
                                      const std::map<std::string, Eigen::Vector3d>& ap_truth,

@@ -146,18 +146,24 @@ ApClock::ApClock(double offset_ppm, std::int64_t start_ns, const ClockNoiseH& h,
 }
 
 ApClock ApClock::synced(std::int64_t utc_start_ns, double resync_s, double sync_sigma_ns, const ClockNoiseH& h,
-                        double step_s, std::int64_t duration_ns, Rng& rng) {
+                        double step_s, std::int64_t duration_ns, Rng& rng, const ReferenceClock* reference) {
     ApClock clock(0.0, utc_start_ns, h, step_s, duration_ns, rng);
     std::vector<double>& d = clock.drift_ns_;
     const std::int64_t steps = steps_per_setting(resync_s, step_s);
     const std::size_t per = steps > 0 ? static_cast<std::size_t>(steps) : d.size();
     for (std::size_t k0 = 0; k0 < d.size(); k0 += per) {
-        const double setting_error_ns = sync_sigma_ns * standard_normal(rng);
+        const double setting_error_ns =
+            reference != nullptr ? reference->error_ns(std::llround(static_cast<double>(k0) * clock.step_ns_))
+                                 : sync_sigma_ns * standard_normal(rng);
         const double at_setting = d[k0];
         for (std::size_t k = k0; k < std::min(d.size(), k0 + per); ++k) d[k] = d[k] - at_setting + setting_error_ns;
     }
     return clock;
 }
+
+ReferenceClock::ReferenceClock(double offset_sigma_ns, const ClockNoiseH& h, double step_s, std::int64_t duration_ns,
+                               Rng& rng)
+    : offset_ns_(offset_sigma_ns * standard_normal(rng)), drift_(0.0, 0, h, step_s, duration_ns, rng) {}
 
 // Grid points per setting (at least one, so each setting holds for a step).
 std::int64_t ApClock::steps_per_setting(double resync_s, double step_s) {

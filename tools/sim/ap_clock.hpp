@@ -31,6 +31,8 @@ double overlapping_adev(const std::vector<double>& x_s, double tau0_s, std::size
 double expected_avar(ClockNoiseType type, double h, double tau_s, double fh_hz);
 double expected_avar(const ClockNoiseH& h, double tau_s, double fh_hz);
 
+class ReferenceClock;
+
 class ApClock {
 public:
     // The drift is generated on a grid of step_s covering [0, duration_ns] and
@@ -41,8 +43,13 @@ public:
     // A clock set to UTC (utc_start_ns at t = 0) at t = 0 and every resync_s (0: once),
     // each time N(0, sync_sigma_ns) off, with no rate error: between settings only the
     // drift runs, counted from the setting. A setting takes effect over one grid step.
+    // With a reference (the thesis's Net-time, §4.5.3: every WAP set to one reference
+    // WAP's clock), each setting takes the reference's error from UTC at that instant
+    // instead of a draw of its own, so all APs share it and it changes only as the
+    // reference drifts.
     static ApClock synced(std::int64_t utc_start_ns, double resync_s, double sync_sigma_ns, const ClockNoiseH& h,
-                          double step_s, std::int64_t duration_ns, Rng& rng);
+                          double step_s, std::int64_t duration_ns, Rng& rng,
+                          const ReferenceClock* reference = nullptr);
     // A synced clock's settings fall on its grid: every steps_per_setting grid
     // steps (resync_s rounded to whole steps, at least one), setting_period_ns
     // ns from utc_start; 0 when set once.
@@ -63,6 +70,20 @@ private:
     std::int64_t start_ns_;
     double step_ns_;
     std::vector<double> drift_ns_;  // at k * step_ns_
+};
+
+// The clock every AP is set to under the thesis's Net-time (§4.5.3): one WAP's
+// clock, its rate error removed ("the WAPs' clock offset has a static value"),
+// off UTC by a static N(0, offset_sigma_ns) plus its own DWC drift.
+class ReferenceClock {
+public:
+    ReferenceClock(double offset_sigma_ns, const ClockNoiseH& h, double step_s, std::int64_t duration_ns, Rng& rng);
+    // The reference's reading minus UTC at true time t_ns, ns.
+    double error_ns(std::int64_t t_ns) const { return offset_ns_ + drift_.drift_ns(t_ns); }
+
+private:
+    double offset_ns_;
+    ApClock drift_;
 };
 
 }  // namespace seampos::sim

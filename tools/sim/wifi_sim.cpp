@@ -62,6 +62,13 @@ std::int8_t to_dbm_byte(double dbm) {
 
 WifiSimulator::WifiSimulator(const World& world, ErrorModel model) : world_(world), model_(model) {
     const auto& scenario = world_.scenario();
+    const WifiSpec& spec = scenario.wifi;
+    if (spec.ap_clock == "synced" && spec.ap_sync_source == "reference-ap") {
+        // On the grid of a 100 TU beacon interval, the APs' own step in the thesis's scenarios.
+        Rng rng = make_rng(world_.seed(), "apreference", 0);
+        reference_.emplace(spec.ap_sync_sigma_ns, spec.clock_noise, 100 * 1024e-6,
+                           world_.duration_ns() + kClockMarginNs, rng);
+    }
     aps_.reserve(scenario.aps.size());
     for (std::size_t i = 0; i < scenario.aps.size(); ++i) aps_.push_back(make_ap(i));
 }
@@ -90,7 +97,8 @@ SimAp WifiSimulator::make_ap(std::size_t index) const {
     // A synced AP's clock (and so its TSF) reads UTC.
     if (synced) tsf_start_us = world_.utc_ns(0) / 1000;
     ApClock clock = synced ? ApClock::synced(world_.utc_ns(0), spec.ap_resync_s, spec.ap_sync_sigma_ns,
-                                             spec.clock_noise, step_s, span_ns, rng)
+                                             spec.clock_noise, step_s, span_ns, rng,
+                                             reference_ ? &*reference_ : nullptr)
                            : ApClock(ap.clock_offset_ppm, tsf_start_us * 1000, spec.clock_noise, step_s, span_ns, rng);
     SimAp out{ap, bssid, ap_freq_mhz(spec, ap, index), tsf_start_us, std::move(clock), {}};
     Rng access = make_rng(world_.seed(), "apbeacon", index);

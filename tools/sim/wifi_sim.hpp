@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 #include "tools/sim/ap_clock.hpp"
@@ -58,6 +59,7 @@ private:
 
     const World& world_;
     ErrorModel model_;
+    std::optional<ReferenceClock> reference_;  // the Net-time reference WAP, when the APs follow one
     std::vector<SimAp> aps_;
 };
 

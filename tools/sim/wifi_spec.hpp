@@ -40,6 +40,10 @@ struct WifiSpec {
     std::string ap_clock = "free";
     double ap_resync_s = 0.0;
     double ap_sync_sigma_ns = 0.0;
+    // What a synced AP is set to. "utc": UTC, each setting its own N(0, ap_sync_sigma_ns)
+    // (GNSS time). "reference-ap": the thesis's Net-time (§4.5.3), one reference WAP's
+    // clock for all APs, off UTC by one static N(0, ap_sync_sigma_ns) and its DWC drift.
+    std::string ap_sync_source = "utc";
     double host_latency_us = 45.0;         // pcap time after the end of the frame: |N(0, this)|
     bool channel_access = true;            // DIFS + random backoff before each beacon (802.11b DCF)
     std::map<int, double> channel_freq_mhz;  // overrides of the standard channel -> MHz plan

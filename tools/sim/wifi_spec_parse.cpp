@@ -76,6 +76,10 @@ WifiSpec parse_wifi_spec(const toml::table* table, const std::string& where) {
     }
     r.number("ap_resync_s", spec.ap_resync_s, 0.0, 1e7);
     r.number("ap_sync_sigma_ns", spec.ap_sync_sigma_ns, 0.0, 1e6);
+    if (r.str("ap_sync_source", spec.ap_sync_source) && spec.ap_sync_source != "utc" &&
+        spec.ap_sync_source != "reference-ap") {
+        r.fail("ap_sync_source", "expected \"utc\" or \"reference-ap\"");
+    }
     r.number("host_latency_us", spec.host_latency_us, 0.0, 1e6);
     r.boolean("channel_access", spec.channel_access);
     parse_channel_plan(r, spec.channel_freq_mhz);
