@@ -363,6 +363,7 @@ void ApLocator::start_new_window() {
     if (window_solution_good()) {
         prior_ = solution_.next_window_prior ? *solution_.next_window_prior
                                               : ApPositionPrior{solution_.ap_enu_m, solution_.cov_enu_m2, solution_.three_d, {}, {}, {}};
+        prior_->from_closed_window = true;
     }
     refs_.clear();
     window_open_ = false;

@@ -107,6 +107,9 @@ struct ApPositionPrior {
     std::vector<ApCarriedFixError> fix_errors;
     ApPriorVec joint_mean;
     ApPriorMat joint_cov;
+    // A closed clock window's posterior (not a stored map entry): it holds what a
+    // set-once clock's offset prior said, which the next window must not count again.
+    bool from_closed_window = false;
 };
 
 // The solution of one AP.

@@ -10,6 +10,7 @@
 
 #include "engine/sync.hpp"
 #include "engine/waploc.hpp"
+#include "engine/waploc_problem.hpp"
 #include "engine/wifi_position.hpp"
 #include "tests/engine_wifi/square_walk.hpp"
 
@@ -144,6 +145,28 @@ TEST(WaplocSynced, AServoHeldClockIsGaussMarkovInTheOffsets) {
     EXPECT_LT(held.nees, 3.5);
     EXPECT_GT(as_once.nees, 2.0 * held.nees);
     EXPECT_LT(held.bound_m, free.bound_m);
+}
+
+// A clock set once runs on from its one setting through every clock window
+// (the thesis's Net-time reference, Table 4-1 test 4). A closed window's
+// posterior, handed on, has taken the setting's prior in already: the next
+// window must not count it again (before, 30 windows took one 58.7 ns setting
+// as 30). A stored map entry has not, and a held clock's settings are each new.
+TEST(WaplocSynced, AClosedWindowsPosteriorHoldsASetOnceClocksPriorAlready) {
+    const ApLocatorConfig cfg;
+    engine::ApSolveInput in;
+    in.offset = ApOffsetPrior{0.0, 58.7, 0.0};
+    engine::ApPositionPrior prior{{1.0, 2.0, 0.0}, 4.0 * Eigen::Matrix3d::Identity(), false, {}, {}, {}};
+    const double setting_info = 1.0 / std::pow(58.7 * engine::kMPerNs, 2);
+    in.prior = prior;  // a stored map entry
+    EXPECT_NEAR(engine::waploc_detail::build_problem<4>(in, cfg, 3.0).prior_info(2, 2), setting_info, 1e-12);
+    prior.from_closed_window = true;
+    in.prior = prior;
+    const auto handed_on = engine::waploc_detail::build_problem<4>(in, cfg, 3.0);
+    EXPECT_EQ(handed_on.prior_info(2, 2), 0.0);
+    EXPECT_NEAR(handed_on.prior_info(0, 0), 0.25, 1e-12);  // the position still comes in
+    in.offset = ApOffsetPrior{0.0, 9.43, 10.0};             // held: each setting a new draw
+    EXPECT_GT(engine::waploc_detail::build_problem<4>(in, cfg, 3.0).prior_info(2, 2), 0.0);
 }
 
 // A range from a held clock's fit carries the clock's own error (the line
