@@ -171,6 +171,30 @@ TEST(EvalAps, WifiFixBoundWithSyncedApClocksAddsEachSettingsErrorOnce) {
                 1e-9);
 }
 
+// APs all set to one reference clock (Net-time, 58.7 ns off UTC): the error is
+// common to every beacon. Round the centre it moves no fix (the bias column is
+// orthogonal to the position's), unlike four settings of their own; off the
+// centre it costs, but less than a bias known to nothing.
+TEST(EvalAps, WifiFixBoundWithOneReferenceClockSharesItsErrorAcrossAps) {
+    sim::Scenario s;
+    s.wifi.time_reference = "gnss";
+    s.wifi.ap_clock = "synced";
+    s.wifi.ap_sync_sigma_ns = 58.7;
+    s.wifi.ap_sync_source = "reference-ap";
+    const double sigma = eval::beacon_range_sigma_m(s, 2412);
+    const auto truth = square_of_aps();
+    const auto heard = five_rounds_of_beacons();
+    const Eigen::Vector3d centre(0, 0, 1.2);
+    EXPECT_NEAR(*eval::wifi_fix_bound(heard, truth, centre, s, false), sigma / std::sqrt(5.0), 1e-9);
+    const Eigen::Vector3d off(12, 3, 1.2);
+    const double shared = *eval::wifi_fix_bound(heard, truth, off, s, false);
+    s.wifi.ap_sync_source = "utc";
+    EXPECT_GT(*eval::wifi_fix_bound(heard, truth, centre, s, false), 2.0 * sigma);  // each AP its own 58.7 ns
+    s.wifi.ap_clock = "free";
+    EXPECT_GT(shared, *eval::wifi_fix_bound(heard, truth, off, s, false));
+    EXPECT_LT(shared, *eval::wifi_fix_bound(heard, truth, off, s, true));
+}
+
 TEST(EvalThesis, RowsReadTheirTestRunAndCarryTheBound) {
     json e;
     e["overall"] = {{"std_m", 1.0}, {"crlb_rmse_m", 0.5}, {"crlb_ratio", 1.1}};

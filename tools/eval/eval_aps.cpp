@@ -211,19 +211,6 @@ std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
     return since >= 0 ? since / period_ns : -1 - (-since - 1) / period_ns;
 }
 
-// APs all set to one reference clock (Net-time): its error from UTC is one
-// draw, common to every beacon of the fix (its drift over a fix window is a
-// few ns), so a bias with that prior, or unknown when the device solves its own.
-std::optional<double> shared_reference_bound(const std::vector<Eigen::Vector3d>& anchors,
-                                             const Eigen::Vector3d& device_true_m, const std::vector<double>& sigma,
-                                             const std::vector<bool>& on_reference, double clock_m, bool with_bias) {
-    if (anchors.empty()) return std::nullopt;
-    const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
-                                 : engine::crlb::common_error_bound(anchors, device_true_m, sigma, on_reference, clock_m, 2);
-    if (!bound.bounded) return std::nullopt;
-    return engine::crlb::finite(bound.horizontal_rmse_m);
-}
-
 }  // namespace
 
 std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
@@ -252,14 +239,17 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
         on_reference.push_back(shared_reference && !b.ftm);
     }
     const double clock_m = kC_m_per_ns * scenario.wifi.ap_sync_sigma_ns;
-    if (shared_reference) return shared_reference_bound(anchors, device_true_m, sigma, on_reference, clock_m, with_bias);
     for (const auto& [key, row] : settings) {
         anchors.push_back(row.first);
         sigma.push_back(std::sqrt(1.0 / row.second + clock_m * clock_m));
     }
     if (anchors.empty()) return std::nullopt;
-    const auto bound = with_bias ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
-                                 : engine::crlb::toa_bound(anchors, device_true_m, sigma, 2);
+    // APs all set to one reference clock (Net-time): its error from UTC is one
+    // draw common to every beacon of the window (its drift over a window is a
+    // few ns), a bias with that prior; unknown when the device solves its own.
+    const auto bound = with_bias          ? engine::crlb::pseudorange_bound(anchors, device_true_m, sigma, 2)
+                       : shared_reference ? engine::crlb::common_error_bound(anchors, device_true_m, sigma, on_reference, clock_m, 2)
+                                          : engine::crlb::toa_bound(anchors, device_true_m, sigma, 2);
     if (!bound.bounded) return std::nullopt;
     return engine::crlb::finite(bound.horizontal_rmse_m);
 }
