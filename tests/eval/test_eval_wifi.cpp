@@ -142,8 +142,7 @@ TEST(EvalWifiOptions, MaxReferencesOverridesTheMainRunOnly) {
     EXPECT_EQ(e["wifi_tests"]["1"]["config"]["max_references"], 3);
 }
 
-// The evaluation of the first duration_s of one phone's walk past APs whose
-// clocks are set to GNSS time every 10 s (Table 4-1 tests 3-4).
+// The evaluation of the first duration_s of one phone's walk in a bundled scenario.
 json evaluate_single(const char* scenario, double duration_s) {
     test::EvalTempDir dir;
     sim::Scenario s = sim::load_scenario(sim::find_scenario(scenario));
@@ -152,6 +151,7 @@ json evaluate_single(const char* scenario, double duration_s) {
     return eval::evaluate_recording(dir.path() / "rec", {});
 }
 
+// ... past APs whose clocks are set to GNSS time every 10 s (Table 4-1 tests 3-4).
 json evaluate_resynced_single(double duration_s) { return evaluate_single("table4-1-single-gnss-resynced", duration_s); }
 
 // A scenario whose AP clocks are set to UTC configures the engine as their

@@ -182,7 +182,7 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
 engine::SyncedApClocks synced_aps_of(const sim::Scenario& s) {
     engine::SyncedApClocks out;
     if (s.wifi.ap_clock != "synced") return out;
-    if (s.wifi.ap_sync_source == "reference-ap") {
+    if (sim::follows_reference_clock(s.wifi)) {
         // Every setting copies one reference clock, whose offset from UTC is static
         // and whose drift runs on: to the engine, a clock set to UTC once.
         out.offset_sigma_ns = std::max(1.0, s.wifi.ap_sync_sigma_ns);

@@ -222,7 +222,7 @@ std::optional<double> wifi_fix_bound(const std::vector<HeardBeacon>& heard,
     // Synced clocks: one row per (AP, setting), Σ 1/σ² of its beacons.
     std::map<std::pair<std::string, std::int64_t>, std::pair<Eigen::Vector3d, double>> settings;
     const bool synced = scenario.wifi.ap_clock == "synced";
-    const bool shared_reference = synced && scenario.wifi.ap_sync_source == "reference-ap";
+    const bool shared_reference = sim::follows_reference_clock(scenario.wifi);
     std::vector<bool> on_reference;
     for (const auto& b : heard) {
         const auto it = ap_truth.find(upper(b.bssid));

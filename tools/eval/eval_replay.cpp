@@ -175,8 +175,9 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
     // estimate sample's, computed once), kept while the location stays.
     const auto toa_bound = [&](const std::string& bssid, const engine::ApLocator& locator, const Eigen::Vector3d& truth,
                                const Eigen::Vector3d& located_m) {
-        auto& kept = d.located_bounds[bssid];
-        if (kept.bound_m && kept.ap_enu_m == located_m) return kept.bound_m;
+        const auto [it, first] = d.located_bounds.try_emplace(bssid);
+        auto& kept = it->second;
+        if (!first && kept.ap_enu_m == located_m) return kept.bound_m;  // unbounded stays so too
         kept = {located_m, std::nullopt};
         for (std::size_t i = estimates_from; i < run.ap_estimate_samples.size() && !kept.bound_m; ++i) {
             if (run.ap_estimate_samples[i].bssid == bssid) kept.bound_m = run.ap_estimate_samples[i].bound_m;

@@ -63,7 +63,7 @@ std::int8_t to_dbm_byte(double dbm) {
 WifiSimulator::WifiSimulator(const World& world, ErrorModel model) : world_(world), model_(model) {
     const auto& scenario = world_.scenario();
     const WifiSpec& spec = scenario.wifi;
-    if (spec.ap_clock == "synced" && spec.ap_sync_source == "reference-ap") {
+    if (follows_reference_clock(spec)) {
         // On the grid of a 100 TU beacon interval, the APs' own step in the thesis's scenarios.
         Rng rng = make_rng(world_.seed(), "apreference", 0);
         reference_.emplace(spec.ap_sync_sigma_ns, spec.clock_noise, 100 * 1024e-6,

@@ -57,4 +57,9 @@ struct WifiSpec {
     double ftm_nlos_thick_m = 0.8;         // mean NLOS excess per thick wall crossed
 };
 
+// Synced APs that all follow one reference clock (the thesis's Net-time).
+inline bool follows_reference_clock(const WifiSpec& w) {
+    return w.ap_clock == "synced" && w.ap_sync_source == "reference-ap";
+}
+
 }  // namespace seampos::sim
