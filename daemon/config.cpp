@@ -156,6 +156,8 @@ void read_synced_aps(TableReader& r, engine::SyncedApClocks& s) {
     r.number("synced_ap_sigma_ns", s.offset_sigma_ns, 0.0, 1e6);
     r.number("synced_ap_rate_sigma_ppb", s.rate_sigma_ppb, 1e-6, 1e6);
     r.number("synced_ap_correlation_s", s.correlation_s, 0.0, 86400.0);
+    r.boolean("synced_ap_shared_reference", s.shared_reference);
+    r.number("synced_ap_reference_sigma_ns", s.reference_sigma_ns, 0.0, 1e6);
     const toml::node* n = r.take("synced_aps");
     if (n == nullptr) return;
     const toml::array* list = n->as_array();

@@ -57,7 +57,8 @@ std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::W
             {"tracker_gated", w.tracker_gated},
             {"tracks_lost", w.tracks_lost},
             {"synced_contradicted", w.synced_contradicted},
-            {"utc_clock_ranges", w.utc_clock_ranges}};
+            {"utc_clock_ranges", w.utc_clock_ranges},
+            {"shared_clock_rejected", w.shared_clock_rejected}};
 }
 
 // An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).

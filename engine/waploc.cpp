@@ -289,6 +289,10 @@ double ApSolution::offset_rel_ns(hal::UtcTime t) const {
     return (b0_m + b1_mps * hal::seconds_of(hal::to_ns(t) - hal::to_ns(t0_utc))) / kMPerNs;
 }
 
+bool takes_set_once_offset_prior(const ApSolveInput& in) {
+    return has_offset_prior(in.offset) && !held_clock(in.offset) && !(in.prior && in.prior->from_closed_window);
+}
+
 ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
     const bool three_d = wants_3d(in, config);
     ApSolution out;
@@ -306,6 +310,8 @@ ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
     if (held_clock(in.offset)) {
         const double sigma_m = in.offset->sigma_ns * kMPerNs;
         out.clock_error_var_m2 = sigma_m * sigma_m;
+    } else if (takes_set_once_offset_prior(in)) {
+        out.set_once_offset_prior = in.offset;
     }
     std::vector<Eigen::Vector3d> pos;
     for (const auto& r : in.references) pos.push_back(r.rx_enu_m);

@@ -112,6 +112,21 @@ struct ApPositionPrior {
     bool from_closed_window = false;
 };
 
+// A prior on the AP clock's offset from UTC, for an AP whose clock is set to
+// UTC (PTP or GNSS at the AP). correlation_s = 0: set once, UTC − AP clock =
+// utc_minus_ap_ns ± sigma_ns at the window's start, the oscillator wandering
+// freely after (the offsets' random walk). correlation_s > 0: held by a servo,
+// the departure from utc_minus_ap_ns is stationary, Gauss-Markov with this σ
+// and time constant; the line b0 + b1·t is then known and the offsets carry
+// the whole clock error (docs/waploc.md "UTC-synced AP clocks").
+struct ApOffsetPrior {
+    double utc_minus_ap_ns = 0.0;
+    double sigma_ns = 0.0;  // ≤ 0: no prior
+    double correlation_s = 0.0;
+};
+inline bool has_offset_prior(const std::optional<ApOffsetPrior>& p) { return p && p->sigma_ns > 0.0; }
+inline bool held_clock(const std::optional<ApOffsetPrior>& p) { return has_offset_prior(p) && p->correlation_s > 0.0; }
+
 // The solution of one AP.
 struct ApSolution {
     bool valid = false;
@@ -144,6 +159,9 @@ struct ApSolution {
     // With clock windows and correlated fix errors: what this solution hands
     // the next window (the position jointly with the devices' fix errors).
     std::optional<ApPositionPrior> next_window_prior;
+    // The set-once clock's offset prior this window took on b0, if it took one
+    // (engine/shared_clock divides it out to learn what the data alone say).
+    std::optional<ApOffsetPrior> set_once_offset_prior;
 
     // UTC − AP clock at t in ns (whole + fraction), from the fitted clock model.
     double offset_rel_ns(hal::UtcTime t) const;  // relative to bias_anchor_ns
@@ -198,20 +216,6 @@ struct ApDriftPrior {
     double sigma_mps = 0.0;
 };
 
-// A prior on the AP clock's offset from UTC, for an AP whose clock is set to
-// UTC (PTP or GNSS at the AP). correlation_s = 0: set once, UTC − AP clock =
-// utc_minus_ap_ns ± sigma_ns at the window's start, the oscillator wandering
-// freely after (the offsets' random walk). correlation_s > 0: held by a servo,
-// the departure from utc_minus_ap_ns is stationary, Gauss-Markov with this σ
-// and time constant; the line b0 + b1·t is then known and the offsets carry
-// the whole clock error (docs/waploc.md "UTC-synced AP clocks").
-struct ApOffsetPrior {
-    double utc_minus_ap_ns = 0.0;
-    double sigma_ns = 0.0;  // ≤ 0: no prior
-    double correlation_s = 0.0;
-};
-inline bool has_offset_prior(const std::optional<ApOffsetPrior>& p) { return p && p->sigma_ns > 0.0; }
-inline bool held_clock(const std::optional<ApOffsetPrior>& p) { return has_offset_prior(p) && p->correlation_s > 0.0; }
 
 struct ApSolveInput {
     std::vector<ApReference> references;
@@ -223,6 +227,11 @@ struct ApSolveInput {
     std::optional<Eigen::Vector3d> initial_ap_m;  // else the references' centroid
     bool explore_starts = true;             // LM also from both sides of the walk, near and far
 };
+
+// Whether a window's b0 takes a set-once clock's offset prior: not after a
+// closed window, whose posterior holds that prior already (the clock and its
+// offset from UTC run on into this window).
+bool takes_set_once_offset_prior(const ApSolveInput& input);
 
 // One robust LM solve of a window (what ApLocator runs on every change).
 ApSolution solve_ap(const ApSolveInput& input, const ApLocatorConfig& config);
@@ -251,6 +260,10 @@ public:
     // window is open: how far the AP clock is from UTC, propagation included.
     std::optional<std::int64_t> window_anchor_ns() const {
         return window_open_ ? std::optional<std::int64_t>(anchor_ns_) : std::nullopt;
+    }
+    // The open window's start (t0, UTC ns), if a window is open.
+    std::optional<std::int64_t> window_start_ns() const {
+        return window_open_ ? std::optional<std::int64_t>(t0_ns_) : std::nullopt;
     }
     void start_new_window();  // on demand (e.g. a requested AP re-sync)
     // A known position (e.g. a stored map entry) as the prior of the current and

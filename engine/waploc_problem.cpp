@@ -91,10 +91,8 @@ template <int N>
 void add_offset_prior(Problem<N>& pb, const ApSolveInput& in) {
     if (!has_offset_prior(in.offset)) return;
     const bool held = held_clock(in.offset);
-    // A closed window's posterior has taken in a set-once clock's prior already:
-    // the clock and its offset from UTC run on into this window, so a second
-    // prior would count the one setting again in every window.
-    if (!held && in.prior && in.prior->from_closed_window) return;
+    // A second set-once prior would count the one setting again in every window.
+    if (!held && !takes_set_once_offset_prior(in)) return;
     const double sigma_m = held ? kKnownClockSigmaM : in.offset->sigma_ns * kMPerNs;
     pb.prior_info(N - 2, N - 2) = 1.0 / (sigma_m * sigma_m);
     pb.prior_mean(N - 2) = (in.offset->utc_minus_ap_ns - static_cast<double>(in.anchor_ns)) * kMPerNs;

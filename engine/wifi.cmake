@@ -6,6 +6,7 @@ target_sources(seampos_engine PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/waploc.cpp
     ${CMAKE_CURRENT_LIST_DIR}/waploc_problem.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_position.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/shared_clock.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_chain.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_chain_locate.cpp
     ${CMAKE_CURRENT_LIST_DIR}/wifi_chain_ftm.cpp

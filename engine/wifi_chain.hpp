@@ -23,6 +23,7 @@
 #include "engine/peer.hpp"
 #include "engine/sync.hpp"
 #include "engine/time.hpp"
+#include "engine/shared_clock.hpp"
 #include "engine/waploc.hpp"
 #include "engine/wifi_position.hpp"
 #include "hal/wifi.hpp"
@@ -69,6 +70,12 @@ struct SyncedApClocks {
     // An AP whose T_rx − t_tx is further than this from 0 is not on UTC,
     // whatever the configuration says: no prior, counted (synced_contradicted).
     double max_offset_ns = 100e3;
+    // Set-once clocks that all copy one reference (a network's time server):
+    // they share its offset from UTC, and each AP learns it from the others'
+    // data too (engine/shared_clock). reference_sigma_ns: each AP's own
+    // departure from the reference.
+    bool shared_reference = false;
+    double reference_sigma_ns = 1.0;
 
     bool operator==(const SyncedApClocks&) const = default;
 };
@@ -182,6 +189,7 @@ struct WifiCounters {
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
     std::uint64_t synced_contradicted = 0;    // APs configured as synced whose clock is not near UTC
     std::uint64_t utc_clock_ranges = 0;       // positioning ranges from a servo-held AP clock taken as UTC
+    std::uint64_t shared_clock_rejected = 0;  // other APs' offset messages dropped at the gate (shared reference)
 };
 
 // ---- FTM counters ----
@@ -279,6 +287,8 @@ private:
     bool configured_synced(const hal::MacAddress& bssid) const;
     std::optional<ApRangeInput> held_utc_range(const hal::MacAddress& bssid, const BeaconTiming& timing);
     void apply_clock_priors(const hal::MacAddress& bssid, ApLocator& locator);
+    ApOffsetPrior synced_offset_prior(const hal::MacAddress& bssid, const ApLocator& locator);
+    void remember_shared_clock(const hal::MacAddress& bssid, const ApSolution& solution);
     void solve_changed();
     void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, std::int64_t t_ns);
     bool tracking(const hal::MacAddress& bssid) const;
@@ -315,6 +325,7 @@ private:
     std::map<hal::MacAddress, ApClockSync> syncs_;
     std::map<hal::MacAddress, ApLocator> locators_;
     std::map<hal::MacAddress, ApTracker> trackers_;
+    std::map<hal::MacAddress, SharedClockMessage> shared_clock_;  // each AP's data on the shared offset
     std::map<hal::MacAddress, std::int64_t> pending_solve_;  // bssid → latest observation time
     std::map<std::string, DeviceState> devices_;
     std::vector<StoredAp> pending_loads_;     // waiting for the local frame

@@ -155,7 +155,7 @@ void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& loca
         const auto anchor = locator.window_anchor_ns();
         const auto& s = config_.synced_aps;
         if (!anchor || std::abs(static_cast<double>(*anchor)) <= s.max_offset_ns) {
-            locator.set_offset_prior({0.0, s.offset_sigma_ns, s.correlation_s});
+            locator.set_offset_prior(synced_offset_prior(bssid, locator));
             locator.set_drift_prior(0.0, s.rate_sigma_ppb * 1e-9 * kSpeedOfLightMps);
             return;
         }
@@ -165,6 +165,31 @@ void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& loca
         locator.clear_drift_prior();
     }
     apply_drift_prior(bssid, locator);
+}
+
+// The configured prior; on a shared reference, combined with what the other
+// APs' data say about the reference's offset (engine/shared_clock).
+ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const ApLocator& locator) {
+    const auto& s = config_.synced_aps;
+    const ApOffsetPrior base{0.0, s.offset_sigma_ns, s.correlation_s};
+    const auto t0 = locator.window_start_ns();
+    if (!s.shared_reference || s.correlation_s > 0.0 || !t0) return base;
+    std::vector<SharedClockMessage> others;
+    for (const auto& [other, message] : shared_clock_) {
+        if (other != bssid && !records_[other].synced_contradicted) others.push_back(message);
+    }
+    const SharedClockModel model{s.reference_sigma_ns, config_.locator.clock};
+    const SharedClockPrior combined = shared_clock_prior(base, *t0, others, model);
+    counters_.shared_clock_rejected += combined.messages_rejected;
+    return combined.prior;
+}
+
+// A window that took the set-once prior says what its data hold on the offset;
+// a later window (which took none) leaves its first window's message standing.
+void WifiChain::remember_shared_clock(const hal::MacAddress& bssid, const ApSolution& solution) {
+    if (!config_.synced_aps.shared_reference || !solution.set_once_offset_prior) return;
+    if (const auto message = shared_clock_message(solution)) shared_clock_[bssid] = *message;
+    else shared_clock_.erase(bssid);
 }
 
 void WifiChain::solve_changed() {
@@ -177,6 +202,7 @@ void WifiChain::solve_changed() {
         apply_clock_priors(it->first, locator);
         const ApSolution before = locator.solution();
         const ApSolution& after = locator.solve_pending();
+        remember_shared_clock(it->first, after);
         ApRecord& rec = records_[it->first];
         // Singular reference geometry (HDOP +inf), a σ of kilometres, or a
         // mirror image the data cannot rule out is not a location yet: the

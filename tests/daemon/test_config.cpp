@@ -189,6 +189,8 @@ loss = "huber"
 synced_ap_sigma_ns = 20.0
 synced_ap_correlation_s = 60.0
 synced_ap_rate_sigma_ppb = 0.5
+synced_ap_shared_reference = true
+synced_ap_reference_sigma_ns = 4.5
 synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
 )", "test.toml");
     const auto& w = c.engine.wifi;
@@ -213,11 +215,14 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     EXPECT_DOUBLE_EQ(w.synced_aps.offset_sigma_ns, 20.0);
     EXPECT_DOUBLE_EQ(w.synced_aps.correlation_s, 60.0);
     EXPECT_DOUBLE_EQ(w.synced_aps.rate_sigma_ppb, 0.5);
+    EXPECT_TRUE(w.synced_aps.shared_reference);
+    EXPECT_DOUBLE_EQ(w.synced_aps.reference_sigma_ns, 4.5);
     const std::vector<seampos::hal::MacAddress> bssids{{0x02, 0x5e, 0xa0, 0x01, 0x00, 0x02},
                                                        {0xaa, 0xbb, 0xcc, 0xdd, 0xee, 0xff}};
     EXPECT_EQ(w.synced_aps.bssids, bssids);
     for (const char* bad : {"synced_aps = [\"02:5E:A0:01:00\"]", "synced_aps = \"02:5E:A0:01:00:02\"",
-                            "synced_aps = [7]", "synced_ap_sigma_ns = -1"}) {
+                            "synced_aps = [7]", "synced_ap_sigma_ns = -1",
+                            "synced_ap_shared_reference = 1", "synced_ap_reference_sigma_ns = -2"}) {
         EXPECT_THROW(parse_config(std::string("[engine.wifi]\n") + bad + "\n", "t.toml"), ConfigError) << bad;
     }
 }

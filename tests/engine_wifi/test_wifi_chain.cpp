@@ -50,7 +50,8 @@ struct Walk {
     std::normal_distribution<double> n01{0.0, 1.0};
     engine::ClockMapping mapping;
     engine::LocalFrame frame{engine::Geodetic{52.0, -1.0, 100.0}};
-    bool utc_clocks = false;  // the APs' clocks read UTC (no offset, no rate error)
+    bool utc_clocks = false;  // the APs' clocks read UTC (no offset, no rate error) ...
+    double utc_minus_ap_ns = 0.0;  // ... less this, shared (one reference clock's error)
 
     Walk() {
         mapping.quality = engine::TimeQuality::Pps;
@@ -73,7 +74,7 @@ struct Walk {
         const std::int64_t t_tx_utc = kUtc0Ns + std::llround(t_s * 1e9);
         const double range = (position(t_s) - aps[ap]).norm();
         const std::int64_t t_rx_utc = t_tx_utc + std::llround(range / kC * 1e9 + 3.0 * n01(rng));
-        b.tx_time_ap_ns = utc_clocks ? t_tx_utc : t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
+        b.tx_time_ap_ns = utc_clocks ? t_tx_utc - std::llround(utc_minus_ap_ns) : t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
         b.tsf_us = static_cast<std::uint64_t>(*b.tx_time_ap_ns / 1000);
         b.t_rx = hal::mono_from_ns(t_rx_utc - mapping.offset_ns + 60'000);  // kernel: 60 us later
         if (with_timestamp) {
@@ -194,6 +195,46 @@ TEST(WifiChain, SyncedApClocksArePriorsOnlyWhereTheClocksAreNearUtc) {
             EXPECT_EQ(rec.location.ap_enu_m, plain.aps().at(bssid).location.ap_enu_m);
         }
     }
+}
+
+// Four APs whose clocks all copy one reference, 45 ns off UTC, and test 1's
+// three kept positions per AP: each AP alone has as many unknowns as
+// positions, and the 58.7 ns prior leaves its offset loose. Sharing the
+// reference's offset (engine/shared_clock) pins it from the other APs' data.
+TEST(WifiChain, ApsOnOneReferenceClockLearnItsOffsetFromEachOther) {
+    engine::WifiChainConfig alone = engine::waploc_thesis_test(1);
+    alone.synced_aps.offset_sigma_ns = 58.7;
+    engine::WifiChainConfig shared = alone;
+    shared.synced_aps.shared_reference = true;
+    const auto run = [](const engine::WifiChainConfig& config, std::vector<double>& offsets_ns) {
+        Walk w;
+        w.utc_clocks = true;
+        w.utc_minus_ap_ns = 45.0;
+        WifiChain chain(config);
+        w.run(chain, 330.0);
+        double sum2 = 0.0;
+        std::size_t i = 0;
+        for (const auto& [bssid, rec] : chain.aps()) {
+            const engine::ApSolution& s = chain.locator(bssid)->solution();
+            EXPECT_TRUE(s.valid) << i;
+            sum2 += (s.ap_enu_m - w.aps[i++]).head<2>().squaredNorm();
+            offsets_ns.push_back(static_cast<double>(s.bias_anchor_ns) + s.b0_m / engine::kMPerNs);
+        }
+        EXPECT_EQ(chain.counters().shared_clock_rejected, 0u);
+        return std::sqrt(sum2 / 4.0);
+    };
+    std::vector<double> alone_ns, shared_ns;
+    const double rms_alone = run(alone, alone_ns);
+    const double rms_shared = run(shared, shared_ns);
+    std::printf("AP error RMS: alone %.2f m, shared reference %.2f m\n", rms_alone, rms_shared);
+    EXPECT_LT(rms_shared, 0.85 * rms_alone);
+    double spread_alone = 0.0, spread_shared = 0.0;
+    for (std::size_t i = 0; i < 4; ++i) {
+        std::printf("AP %zu offset: alone %.1f ns, shared %.1f ns\n", i, alone_ns[i], shared_ns[i]);
+        spread_alone += std::abs(alone_ns[i] - 45.0);
+        spread_shared += std::abs(shared_ns[i] - 45.0);
+    }
+    EXPECT_LT(spread_shared, 0.9 * spread_alone);  // the offsets nearer the truth, together
 }
 
 TEST(WifiChain, KernelTimeSyncsButLocatesNothing) {

@@ -178,6 +178,7 @@ TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
         ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
         EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), 58.7) << t;
         EXPECT_EQ(e["wifi_tests"][t]["config"]["synced_ap_correlation_s"].get<double>(), 0.0) << t;
+        EXPECT_TRUE(e["wifi_tests"][t]["config"]["synced_ap_shared_reference"].get<bool>()) << t;
     }
 }
 
