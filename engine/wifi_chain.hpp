@@ -189,7 +189,7 @@ struct WifiCounters {
     std::uint64_t tracks_lost = 0;            // the tracker diverged: back to batch solving
     std::uint64_t synced_contradicted = 0;    // APs configured as synced whose clock is not near UTC
     std::uint64_t utc_clock_ranges = 0;       // positioning ranges from a servo-held AP clock taken as UTC
-    std::uint64_t shared_clock_rejected = 0;  // other APs' offset messages dropped at the gate (shared reference)
+    std::uint64_t shared_clock_rejected = 0;  // other APs' offset messages dropped at the gate, each time (shared reference)
 };
 
 // ---- FTM counters ----

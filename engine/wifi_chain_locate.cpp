@@ -176,7 +176,8 @@ ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const
     if (!s.shared_reference || s.correlation_s > 0.0 || !t0) return base;
     std::vector<SharedClockMessage> others;
     for (const auto& [other, message] : shared_clock_) {
-        if (other != bssid && !records_[other].synced_contradicted) others.push_back(message);
+        const auto rec = records_.find(other);
+        if (other != bssid && (rec == records_.end() || !rec->second.synced_contradicted)) others.push_back(message);
     }
     const SharedClockModel model{s.reference_sigma_ns, config_.locator.clock};
     const SharedClockPrior combined = shared_clock_prior(base, *t0, others, model);
