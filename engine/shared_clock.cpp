@@ -2,6 +2,7 @@
 // (see shared_clock.hpp and docs/waploc.md "APs on one reference clock").
 #include "engine/shared_clock.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/sync.hpp"
