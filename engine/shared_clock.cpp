@@ -29,7 +29,7 @@ std::optional<SharedClockMessage> shared_clock_message(const ApSolution& s) {
     if (!(post_var > 0.0) || !(prior_var > 0.0)) return std::nullopt;
     const double data_info = 1.0 / post_var - 1.0 / prior_var;
     if (!(data_info > kMinMessageInformation / prior_var)) return std::nullopt;
-    const double post_mean = static_cast<double>(s.bias_anchor_ns) + s.b0_m * kNsPerM;
+    const double post_mean = static_cast<double>(s.bias_anchor_ns) + s.offset_rel_ns(s.t0_utc);
     SharedClockMessage m;
     m.t_ns = hal::to_ns(s.t0_utc);
     m.utc_minus_ap_ns = (post_mean / post_var - given.utc_minus_ap_ns / prior_var) / data_info;
