@@ -158,6 +158,7 @@ void read_synced_aps(TableReader& r, engine::SyncedApClocks& s) {
     r.number("synced_ap_correlation_s", s.correlation_s, 0.0, 86400.0);
     r.boolean("synced_ap_shared_reference", s.shared_reference);
     r.number("synced_ap_reference_sigma_ns", s.reference_sigma_ns, 0.0, 1e6);
+    r.number("synced_ap_copy_interval_s", s.copy_interval_s, 0.0, 86400.0);
     const toml::node* n = r.take("synced_aps");
     if (n == nullptr) return;
     const toml::array* list = n->as_array();
@@ -206,6 +207,7 @@ void read_wifi(TableReader r, engine::WifiChainConfig& w) {
         w.locator.policy = *i == 0 ? engine::ReferencePolicy::KeepFirst : engine::ReferencePolicy::ReplaceByHdop;
     }
     r.number("clock_window_s", w.locator.clock_window_s, 0.0, 86400.0);
+    r.boolean("carry_clock", w.locator.carry_clock);
     r.number("fix_error_correlation_s", w.locator.fix_error_correlation_s, 0.0, 86400.0);
     w.ftm.locator.fix_error_correlation_s = w.locator.fix_error_correlation_s;  // one GNSS receiver, one τ
     r.number("resync_interval_s", w.sync.resync_interval_s, 0.0, 86400.0);

@@ -58,7 +58,8 @@ std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::W
             {"tracks_lost", w.tracks_lost},
             {"synced_contradicted", w.synced_contradicted},
             {"utc_clock_ranges", w.utc_clock_ranges},
-            {"shared_clock_rejected", w.shared_clock_rejected}};
+            {"shared_clock_rejected", w.shared_clock_rejected},
+            {"clock_carries_dropped", w.clock_carries_dropped}};
 }
 
 // An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).

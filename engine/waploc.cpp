@@ -212,7 +212,9 @@ ApSolution solve_n(const ApSolveInput& in, const ApLocatorConfig& config, double
     }
     if (found.empty()) return {};
     ApSolution out = found[best];
-    if (config.clock_window_s > 0.0 && config.fix_error_correlation_s > 0.0) hand_on(pb, best_x, config, out);
+    if (config.clock_window_s > 0.0 && (config.fix_error_correlation_s > 0.0 || config.carry_clock)) {
+        hand_on(pb, best_x, config, out);
+    }
     out.cross_spread_m = line.cross_spread_m;
     // Another start that ended outside the winner's 99 % ellipse (χ²₂ 9.21) is
     // a rival minimum, not the same valley: the gap between their costs says
@@ -289,6 +291,17 @@ double ApSolution::offset_rel_ns(hal::UtcTime t) const {
     return (b0_m + b1_mps * hal::seconds_of(hal::to_ns(t) - hal::to_ns(t0_utc))) / kMPerNs;
 }
 
+// Two instants dt apart lie in one copy interval with probability (1 − dt/T)₊
+// over the copies' phase; given that, the copy's error is common, and the
+// wander since the copy common up to the earlier one, mean (T − dt)/2.
+double copy_departure_cov_ns2(const ApOffsetPrior& prior, const ClockNoise& clock, double dt_s) {
+    const double t_s = prior.copy_interval_s;
+    if (!(t_s > 0.0)) return 0.0;
+    const double same = std::max(0.0, 1.0 - std::abs(dt_s) / t_s);
+    const double wander_ns2 = clock.h0 / 2.0 * t_s / 2.0 * 1e18;
+    return prior.copy_sigma_ns * prior.copy_sigma_ns * same + wander_ns2 * same * same;
+}
+
 bool takes_set_once_offset_prior(const ApSolveInput& in) {
     return has_offset_prior(in.offset) && !held_clock(in.offset) && !(in.prior && in.prior->from_closed_window);
 }
@@ -323,6 +336,9 @@ ApSolution solve_ap(const ApSolveInput& in, const ApLocatorConfig& config) {
 
 // A rival minimum this much costlier (χ² 50) is not coming back on a few more pseudoranges.
 constexpr double kDecisiveCostGap = 25.0;
+// A carried clock's gate: σ, and the farthest an AP's beacons are heard.
+constexpr double kCarriedClockGateSigma = 5.0;
+constexpr double kMaxBeaconRangeM = 1000.0;
 
 ApLocator::ApLocator(ApLocatorConfig config) : config_(config) {
     config_.max_references = std::clamp<std::size_t>(config_.max_references, 1, kMaxApReferences);
@@ -375,6 +391,21 @@ void ApLocator::start_new_window() {
     window_open_ = false;
 }
 
+// A window's first pseudorange is 0 in its own coordinates, so the carried
+// clock's b0 there says the AP's range is −b0: a range outside [0, the
+// farthest a beacon is heard] beyond 5σ is a clock that stepped (a TSF reset,
+// an AP restarted, a re-synchronisation far off), and the next window learns
+// its clock afresh rather than fight its data.
+void ApLocator::check_carried_clock() {
+    if (!prior_ || !prior_->clock || !prior_->clock->usable) return;
+    const auto carried = waploc_detail::carried_offset(*prior_, t0_ns_, anchor_ns_, config_.clock);
+    const double range_m = carried ? -carried->b0_m : 0.0;
+    const double slack_m = carried ? kCarriedClockGateSigma * std::sqrt(std::max(carried->var_m2, 0.0)) : 0.0;
+    if (carried && range_m >= -slack_m && range_m <= kMaxBeaconRangeM + slack_m) return;
+    prior_->clock->usable = false;
+    ++counters_.clock_carries_dropped;
+}
+
 // A window whose solution cannot be handed on yet (a short straight walk)
 // stays open rather than handing on a prior it cannot support: with
 // replacement its references keep improving, and the offsets follow the
@@ -414,6 +445,7 @@ bool ApLocator::add_deferred(const ApObservation& obs) {
         t0_ns_ = t_ns;
         anchor_ns_ = t_ns - obs.t_tx_ap_ns;
         ++counters_.windows;
+        check_carried_clock();
     }
     const double var_ns2 = obs.t_rx_sigma_ns * obs.t_rx_sigma_ns + obs.tx_sigma_ns * obs.tx_sigma_ns;
     const ApPseudorange pr{t_ns, static_cast<double>(t_ns - obs.t_tx_ap_ns - anchor_ns_) * kMPerNs,

@@ -72,6 +72,10 @@ struct ApLocatorConfig {
     // (exp(−|Δt|/τ) between its references; 0: independent): multipath and the
     // atmosphere change slowly. 20 s is the simulator's default (docs/waploc.md).
     double fix_error_correlation_s = 20.0;
+    // A closing clock window hands on its clock (b0, b1) with its position,
+    // carried to the next window's start with `clock`'s wander; false: each
+    // window learns its clock afresh (docs/waploc.md "Clock windows").
+    bool carry_clock = true;
     RobustLoss loss = RobustLoss::Cauchy;
     RobustTuning robust;                 // Huber k, Cauchy c (in σ)
     double outlier_sigma = 3.0;          // |residual| above this many σ at the solution: outlier
@@ -83,7 +87,7 @@ struct ApLocatorConfig {
 
 // Devices whose fix errors a window hands on to the next (the latest ones).
 inline constexpr std::size_t kMaxCarriedFixErrors = 4;
-inline constexpr int kMaxApPriorDim = 3 + 3 * static_cast<int>(kMaxCarriedFixErrors);
+inline constexpr int kMaxApPriorDim = 5 + 3 * static_cast<int>(kMaxCarriedFixErrors);
 using ApPriorVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxApPriorDim, 1>;
 using ApPriorMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxApPriorDim, kMaxApPriorDim>;
 
@@ -95,6 +99,18 @@ struct ApCarriedFixError {
     std::int64_t epoch_ns = 0;
 };
 
+// The AP clock a closed window hands on: b0 = c·(UTC − AP clock − anchor_ns)
+// at epoch_ns and the rate b1 (m, m/s), rows 3-4 of the prior's joint. The
+// next window carries it to its start through the clock's two-state model
+// (engine/time's clock_model), so a clock the data pinned is not learnt
+// afresh every window. usable = false: the next window's first pseudorange
+// contradicted it (a clock stepped or restarted), and it is left out.
+struct ApCarriedClock {
+    std::int64_t epoch_ns = 0;
+    std::int64_t anchor_ns = 0;
+    bool usable = true;
+};
+
 struct ApPositionPrior {
     Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d cov_m2 = Eigen::Matrix3d::Identity();
@@ -102,11 +118,12 @@ struct ApPositionPrior {
     // A closed clock window's posterior also holds its devices' fix errors at its
     // end, jointly with the position: they drift slowly (fix_error_correlation_s),
     // so the next window's fixes share part of them and the window's position
-    // error with them. joint_mean = [enu_m, z_1, z_2, ...]; joint_cov over the
-    // same. Empty fix_errors: the position alone (enu_m, cov_m2).
+    // error with them. joint_mean = [enu_m, (b0, b1 with a clock), z_1, z_2, ...];
+    // joint_cov over the same. No clock and no fix_errors: the position alone (enu_m, cov_m2).
     std::vector<ApCarriedFixError> fix_errors;
     ApPriorVec joint_mean;
     ApPriorMat joint_cov;
+    std::optional<ApCarriedClock> clock = std::nullopt;
     // A closed clock window's posterior (not a stored map entry): it holds what a
     // set-once clock's offset prior said, which the next window must not count again.
     bool from_closed_window = false;
@@ -123,9 +140,20 @@ struct ApOffsetPrior {
     double utc_minus_ap_ns = 0.0;
     double sigma_ns = 0.0;  // ≤ 0: no prior
     double correlation_s = 0.0;
+    // A set-once clock that copies a reference every copy_interval_s (0: once)
+    // steps back onto it at each copy: between copies it departs from it by
+    // the copy's error (copy_sigma_ns) and its own white FM since. Offsets of
+    // references Δt apart share those by (1 − Δt/T)₊ and (1 − Δt/T)²₊, their
+    // means over the copies' unknown phase (docs/waploc.md). In every window.
+    double copy_interval_s = 0.0;
+    double copy_sigma_ns = 0.0;
 };
 inline bool has_offset_prior(const std::optional<ApOffsetPrior>& p) { return p && p->sigma_ns > 0.0; }
 inline bool held_clock(const std::optional<ApOffsetPrior>& p) { return has_offset_prior(p) && p->correlation_s > 0.0; }
+
+// A re-copied clock's departure from its reference shared by two instants dt_s
+// apart (ns²; at 0 its variance): copy_sigma²·(1 − |dt|/T)₊ + h0/2·T/2·(1 − |dt|/T)²₊.
+double copy_departure_cov_ns2(const ApOffsetPrior& prior, const ClockNoise& clock, double dt_s);
 
 // The solution of one AP.
 struct ApSolution {
@@ -176,6 +204,7 @@ struct ApLocatorCounters {
     std::uint64_t windows = 0;
     std::uint64_t solves = 0;
     std::uint64_t failed_solves = 0;
+    std::uint64_t clock_carries_dropped = 0;  // a carried clock the next window's first pseudorange contradicted
 };
 
 // The pseudorange model and its Jacobian, for the tests. State 2D: [e, n, b0, b1]
@@ -283,6 +312,7 @@ public:
 
 private:
     void maybe_close_window(std::int64_t t_ns);
+    void check_carried_clock();
     bool window_solution_good() const;
     bool linear_over_uncertainty() const;
     bool place(const ApObservation& obs, const ApPseudorange& pr);

@@ -73,6 +73,20 @@ typename Problem<N>::RefMat held_clock_offsets_cov(const std::vector<std::int64_
     return c;
 }
 
+// A re-copied clock's departures from its reference, shared between the
+// references by how likely they lie in one copy interval (ApOffsetPrior).
+template <int N>
+void add_copy_departures(typename Problem<N>::RefMat& c, const std::vector<std::int64_t>& epochs, const ApOffsetPrior& prior,
+                         const ClockNoise& clock) {
+    const auto k = static_cast<Eigen::Index>(epochs.size());
+    for (Eigen::Index i = 0; i < k; ++i) {
+        for (Eigen::Index j = 0; j < k; ++j) {
+            const double dt_s = hal::seconds_of(epochs[static_cast<std::size_t>(i)] - epochs[static_cast<std::size_t>(j)]);
+            c(i, j) += copy_departure_cov_ns2(prior, clock, dt_s) * kMPerNs * kMPerNs;
+        }
+    }
+}
+
 // The clock's change between a pseudorange and its reference's epoch, near_s
 // apart (variance, m²): white FM's random walk, or a held clock's
 // Gauss-Markov increment 2σ²(1 − exp(−near/τ)).
@@ -128,8 +142,7 @@ int device_index(std::vector<std::string_view>& devices, std::string_view id) {
     return static_cast<int>(devices.size()) - 1;
 }
 
-// The previous window's fix errors as states z after the offsets, and its
-// posterior as one joint prior over [position, z] (docs/waploc.md).
+// The previous window's fix errors as states z after the offsets.
 template <int N>
 void add_carried_fix_errors(Problem<N>& pb, const ApPositionPrior& prior, std::vector<std::string_view>& devices,
                             double tau_s) {
@@ -144,15 +157,28 @@ void add_carried_fix_errors(Problem<N>& pb, const ApPositionPrior& prior, std::v
             r.carry_rho = std::exp(-std::abs(hal::seconds_of(r.epoch_ns - pb.carry[c].epoch_ns)) / tau_s);
         }
     }
+}
+
+// The previous window's posterior as one joint prior over [position, (b0,
+// b1), z] (docs/waploc.md), its clock carried to this window's start.
+template <int N>
+void add_joint_prior(Problem<N>& pb, const ApPositionPrior& prior, const ClockNoise& noise) {
     const int k = (N == 5 && prior.three_d) ? 3 : 2;
-    std::vector<int> rows;  // rows of the prior's [enu(3), z...]
+    std::vector<int> rows;  // rows of the prior's [enu(3), (b0, b1), z...]
     for (int i = 0; i < k; ++i) {
         rows.push_back(i);
         pb.joint_idx.push_back(i);
     }
+    if (pb.clock_carried) {
+        for (int i = 0; i < 2; ++i) {
+            rows.push_back(3 + i);
+            pb.joint_idx.push_back(N - 2 + i);
+        }
+    }
+    const int z_row0 = prior.clock ? 5 : 3;
     const int z0 = N + static_cast<int>(pb.refs.size());
     for (int i = 0; i < static_cast<int>(pb.z_count()); ++i) {
-        rows.push_back(3 + i);
+        rows.push_back(z_row0 + i);
         pb.joint_idx.push_back(z0 + i);
     }
     const auto n = static_cast<Eigen::Index>(rows.size());
@@ -161,6 +187,15 @@ void add_carried_fix_errors(Problem<N>& pb, const ApPositionPrior& prior, std::v
     for (Eigen::Index i = 0; i < n; ++i) {
         pb.joint_mean(i) = prior.joint_mean(rows[static_cast<std::size_t>(i)]);
         for (Eigen::Index j = 0; j < n; ++j) cov(i, j) = prior.joint_cov(rows[static_cast<std::size_t>(i)], rows[static_cast<std::size_t>(j)]);
+    }
+    if (pb.clock_carried) {
+        const ClockCarry step = clock_carry(*prior.clock, pb.t0_ns, pb.anchor_ns, noise);
+        ApPriorMat t = ApPriorMat::Identity(n, n);
+        t.block<2, 2>(k, k) = step.f;
+        pb.joint_mean = t * pb.joint_mean;
+        pb.joint_mean(k) += step.shift_m;
+        cov = t * cov * t.transpose();
+        cov.block<2, 2>(k, k) += step.q_m2;
     }
     pb.joint_info = cov.ldlt().solve(ApPriorMat::Identity(n, n));
 }
@@ -216,6 +251,25 @@ void carry_covariances(const Problem<N>& pb, const typename Problem<N>::LosMat& 
 
 }  // namespace
 
+ClockCarry clock_carry(const ApCarriedClock& clock, std::int64_t t0_ns, std::int64_t anchor_ns, const ClockNoise& noise) {
+    const double dt_s = hal::seconds_of(t0_ns - clock.epoch_ns);
+    ClockCarry out;
+    out.f = clock_model::transition_jacobian(dt_s);
+    out.shift_m = static_cast<double>(clock.anchor_ns - anchor_ns) * kMPerNs;
+    out.q_m2 = clock_model::process_noise(std::abs(dt_s), noise) * (kMPerNs * kMPerNs);
+    return out;
+}
+
+std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, std::int64_t t0_ns, std::int64_t anchor_ns,
+                                            const ClockNoise& noise) {
+    if (!prior.clock || !prior.clock->usable || prior.joint_mean.size() < 5) return std::nullopt;
+    const ClockCarry step = clock_carry(*prior.clock, t0_ns, anchor_ns, noise);
+    const Eigen::Vector2d mean = prior.joint_mean.segment<2>(3);
+    const Eigen::Matrix2d cov = prior.joint_cov.block<2, 2>(3, 3);
+    const Eigen::Matrix2d carried = step.f * cov * step.f.transpose() + step.q_m2;
+    return CarriedOffset{step.f.row(0).dot(mean) + step.shift_m, carried(0, 0)};
+}
+
 template <int N>
 Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m) {
     Problem<N> pb;
@@ -238,18 +292,27 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     }
     pb.clock_cov = held_clock(in.offset) ? held_clock_offsets_cov<N>(epochs, in.offset->sigma_ns * kMPerNs, in.offset->correlation_s)
                         : clock_offsets_cov<N>(epochs, config.clock);
+    if (has_offset_prior(in.offset) && !held_clock(in.offset) && in.offset->copy_interval_s > 0.0) {
+        add_copy_departures<N>(pb.clock_cov, epochs, *in.offset, config.clock);
+    }
     if (config.fix_error_correlation_s > 0.0) pb.fix_rho = fix_error_rho<N>(pb.refs, config.fix_error_correlation_s);
-    const bool carried = in.prior && !in.prior->fix_errors.empty() && config.fix_error_correlation_s > 0.0;
-    if (carried) add_carried_fix_errors(pb, *in.prior, devices, config.fix_error_correlation_s);
+    pb.t0_ns = hal::to_ns(in.t0_utc);
+    pb.anchor_ns = in.anchor_ns;
+    pb.held_clock = held_clock(in.offset);
+    const bool carried_z = in.prior && !in.prior->fix_errors.empty() && config.fix_error_correlation_s > 0.0;
+    pb.clock_carried = in.prior && in.prior->clock && in.prior->clock->usable && config.carry_clock && !pb.held_clock;
+    if (carried_z) add_carried_fix_errors(pb, *in.prior, devices, config.fix_error_correlation_s);
+    if (carried_z || pb.clock_carried) add_joint_prior(pb, *in.prior, config.clock);
     for (const auto d : devices) pb.device_names.emplace_back(d);
-    if (in.prior && !carried) {
+    if (in.prior && !carried_z && !pb.clock_carried) {
         const int k = (N == 5 && in.prior->three_d) ? 3 : 2;
         const Eigen::MatrixXd cov = in.prior->cov_m2.topLeftCorner(k, k);
         const Eigen::MatrixXd info = cov.ldlt().solve(Eigen::MatrixXd::Identity(k, k));
         pb.prior_info.topLeftCorner(k, k) = info;
         for (int i = 0; i < k; ++i) pb.prior_mean(i) = in.prior->enu_m(i);
     }
-    if (in.drift && in.drift->sigma_mps > 0.0) {
+    // A carried rate holds the drift prior already (the first window took it).
+    if (in.drift && in.drift->sigma_mps > 0.0 && !pb.clock_carried) {
         pb.prior_info(N - 1, N - 1) = 1.0 / (in.drift->sigma_mps * in.drift->sigma_mps);
         pb.prior_mean(N - 1) = in.drift->b1_mps;
     }
@@ -257,34 +320,67 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     return pb;
 }
 
-// What a closing clock window hands on: its position jointly with each
-// device's fix error at the device's last epoch here. Nothing measures those
-// z_end directly, and the errors are Gauss-Markov (so Markov): z_end = A·s + η
-// with A = Cov(z_end, s)·Cov(s)⁻¹ from the model before data and η independent
-// of everything else, so their posterior follows from s's (docs/waploc.md).
+// The earliest reference epoch, where the offsets' clock part starts at 0:
+// there the clock is the line b0 + b1·t alone.
+template <int N>
+std::int64_t earliest_epoch_ns(const Problem<N>& pb) {
+    std::int64_t t = pb.refs.front().epoch_ns;
+    for (const auto& r : pb.refs) t = std::min(t, r.epoch_ns);
+    return t;
+}
+
+// What a closing clock window hands on: its position jointly with its clock
+// (b0 + b1·t at its earliest reference epoch, and b1; the wander after that
+// epoch is left to the carry's process noise, which over-counts it a little)
+// and each device's fix error at the device's last epoch here. Nothing
+// measures those z_end directly, and the errors are Gauss-Markov (so Markov):
+// z_end = A·s + η with A = Cov(z_end, s)·Cov(s)⁻¹ from the model before data
+// and η independent of everything else, so their posterior follows from s's.
+// All of it is y = L·x (+ η): Cov(y) = L·cov·Lᵀ (docs/waploc.md).
 template <int N>
 ApPositionPrior next_window_prior(const Problem<N>& pb, const typename Problem<N>::Vec& x,
                                   const typename Problem<N>::Mat& cov, const ApSolution& sol, double tau_s) {
     using Mat = typename Problem<N>::Mat;
-    const auto ends = device_ends(pb);
+    constexpr int kP = Problem<N>::kPos;
+    const bool clock = pb.config->carry_clock && !pb.held_clock && !pb.refs.empty();
+    const auto ends = tau_s > 0.0 ? device_ends(pb) : std::vector<std::pair<int, std::int64_t>>{};
     const auto s_n = pb.ref_count() + pb.z_count();
     const auto zn = 3 * static_cast<Eigen::Index>(ends.size());
-    Mat cs, g;
-    carry_covariances(pb, pb.los(x), ends, tau_s, cs, g);
-    const Mat at = cs.ldlt().solve(g.transpose());  // Aᵀ
-    constexpr int kP = Problem<N>::kPos;
+    const Eigen::Index cn = clock ? 2 : 0;
+    Mat at = Mat::Zero(s_n, zn);  // Aᵀ
+    Mat eta = Mat::Zero(zn, zn);
+    if (zn > 0) {
+        Mat cs, g;
+        carry_covariances(pb, pb.los(x), ends, tau_s, cs, g);
+        at = cs.ldlt().solve(g.transpose());
+        eta = Mat::Identity(zn, zn) - g * at;
+    }
+    const std::int64_t epoch = clock ? earliest_epoch_ns(pb) : 0;
+    Mat l = Mat::Zero(kP + cn + zn, pb.size());
+    for (int i = 0; i < kP; ++i) l(i, i) = 1.0;
+    if (clock) {
+        l(kP, N - 2) = 1.0;
+        l(kP, N - 1) = hal::seconds_of(epoch - pb.t0_ns);
+        l(kP + 1, N - 1) = 1.0;
+    }
+    l.block(kP + cn, N, zn, s_n) = at.transpose();
+    const typename Problem<N>::Vec y = l * x;
+    Mat cy = l * cov * l.transpose();
+    cy.bottomRightCorner(zn, zn) += eta;
     ApPositionPrior out{sol.ap_enu_m, sol.cov_enu_m2, sol.three_d, {}, {}, {}};
-    for (const auto& [device, epoch] : ends) out.fix_errors.push_back({pb.device_names[static_cast<std::size_t>(device)], epoch});
-    out.joint_mean.resize(3 + zn);
+    for (const auto& [device, e] : ends) out.fix_errors.push_back({pb.device_names[static_cast<std::size_t>(device)], e});
+    if (clock) out.clock = ApCarriedClock{epoch, pb.anchor_ns, true};
+    // y's rows kP.. go to the joint's rows 3..: the joint keeps enu as 3 rows.
+    const Eigen::Index m = cn + zn;
+    out.joint_mean.resize(3 + m);
     out.joint_mean.head<3>() = sol.ap_enu_m;
-    out.joint_mean.tail(zn) = at.transpose() * x.segment(N, s_n);
-    out.joint_cov = ApPriorMat::Zero(3 + zn, 3 + zn);
+    out.joint_mean.tail(m) = y.segment(kP, m);
+    out.joint_cov = ApPriorMat::Zero(3 + m, 3 + m);
     out.joint_cov.topLeftCorner<3, 3>() = sol.cov_enu_m2;
-    const Mat cross = cov.block(0, N, kP, s_n) * at;
-    out.joint_cov.block(0, 3, kP, zn) = cross;
-    out.joint_cov.block(3, 0, zn, kP) = cross.transpose();
-    const Mat zz = at.transpose() * cov.block(N, N, s_n, s_n) * at + Mat::Identity(zn, zn) - g * at;
-    out.joint_cov.bottomRightCorner(zn, zn) = 0.5 * (zz + zz.transpose());
+    out.joint_cov.block(0, 3, kP, m) = cy.block(0, kP, kP, m);
+    out.joint_cov.block(3, 0, m, kP) = cy.block(kP, 0, m, kP);
+    const Mat tail = cy.block(kP, kP, m, m);
+    out.joint_cov.bottomRightCorner(m, m) = 0.5 * (tail + tail.transpose());
     return out;
 }
 

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,10 @@ struct Problem {
     ApPriorMat joint_info;
     ApPriorVec joint_mean;
     double ap_up_m = 0.0;
+    std::int64_t t0_ns = 0;       // the window's start and anchor (the clock's coordinates)
+    std::int64_t anchor_ns = 0;
+    bool held_clock = false;      // a servo-held clock's line is known: nothing to carry
+    bool clock_carried = false;   // the joint prior holds a carried clock (b0, b1)
     Eigen::Matrix<double, N, N> prior_info = Eigen::Matrix<double, N, N>::Zero();
     Eigen::Matrix<double, N, 1> prior_mean = Eigen::Matrix<double, N, 1>::Zero();
     const ApLocatorConfig* config = nullptr;
@@ -213,6 +218,25 @@ struct Problem {
         }
     }
 };
+
+// A carried clock (ApPositionPrior::clock) at a window starting at t0_ns with
+// anchor_ns: [b0, b1] ↦ f·[b0, b1] + [shift_m, 0], plus q_m2, the clock's
+// two-state process noise over the gap (m², m²/s, m²/s²).
+struct ClockCarry {
+    Eigen::Matrix2d f = Eigen::Matrix2d::Identity();
+    double shift_m = 0.0;
+    Eigen::Matrix2d q_m2 = Eigen::Matrix2d::Zero();
+};
+ClockCarry clock_carry(const ApCarriedClock& clock, std::int64_t t0_ns, std::int64_t anchor_ns, const ClockNoise& noise);
+
+// The carried clock's b0 at that window's start: mean (m) and variance (m²);
+// none without a usable carried clock.
+struct CarriedOffset {
+    double b0_m = 0.0;
+    double var_m2 = 0.0;
+};
+std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, std::int64_t t0_ns, std::int64_t anchor_ns,
+                                            const ClockNoise& noise);
 
 template <int N>
 Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, double ap_up_m);

@@ -72,10 +72,12 @@ struct SyncedApClocks {
     double max_offset_ns = 100e3;
     // Set-once clocks that all copy one reference (a network's time server):
     // they share its offset from UTC, and each AP learns it from the others'
-    // data too (engine/shared_clock). reference_sigma_ns: each AP's own
-    // departure from the reference.
+    // data too (engine/shared_clock). reference_sigma_ns: each copy's error
+    // against the reference. copy_interval_s: they copy it again every this
+    // many s (0: once), departing from it by their own wander in between.
     bool shared_reference = false;
     double reference_sigma_ns = 1.0;
+    double copy_interval_s = 0.0;
 
     bool operator==(const SyncedApClocks&) const = default;
 };
@@ -190,6 +192,7 @@ struct WifiCounters {
     std::uint64_t synced_contradicted = 0;    // APs configured as synced whose clock is not near UTC
     std::uint64_t utc_clock_ranges = 0;       // positioning ranges from a servo-held AP clock taken as UTC
     std::uint64_t shared_clock_rejected = 0;  // other APs' offset messages dropped at the gate, each time (shared reference)
+    std::uint64_t clock_carries_dropped = 0;  // carried AP clocks a new window's first beacon contradicted (carry_clock)
 };
 
 // ---- FTM counters ----

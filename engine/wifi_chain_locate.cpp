@@ -52,7 +52,9 @@ bool WifiChain::tracking(const hal::MacAddress& bssid) const {
 // while a track holds, the tracker alone updates the record.
 void WifiChain::locate(const hal::MacAddress& bssid, const ApObservation& obs) {
     auto& locator = locators_.try_emplace(bssid, config_.locator).first->second;
+    const std::uint64_t carries_dropped = locator.counters().clock_carries_dropped;
     if (locator.add_deferred(obs)) pending_solve_[bssid] = hal::to_ns(obs.t_rx_utc);
+    counters_.clock_carries_dropped += locator.counters().clock_carries_dropped - carries_dropped;
     ApRecord& rec = records_[bssid];
     rec.bssid = bssid;
     ++rec.observations;
@@ -171,7 +173,11 @@ void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& loca
 // APs' data say about the reference's offset (engine/shared_clock).
 ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const ApLocator& locator) {
     const auto& s = config_.synced_aps;
-    const ApOffsetPrior base{0.0, s.offset_sigma_ns, s.correlation_s};
+    ApOffsetPrior base{0.0, s.offset_sigma_ns, s.correlation_s};
+    if (s.shared_reference && s.correlation_s <= 0.0) {
+        base.copy_interval_s = s.copy_interval_s;
+        base.copy_sigma_ns = s.reference_sigma_ns;
+    }
     const auto t0 = locator.window_start_ns();
     if (!s.shared_reference || s.correlation_s > 0.0 || !t0) return base;
     std::vector<SharedClockMessage> others;
@@ -179,7 +185,11 @@ ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const
         const auto rec = records_.find(other);
         if (other != bssid && (rec == records_.end() || !rec->second.synced_contradicted)) others.push_back(message);
     }
-    const SharedClockModel model{s.reference_sigma_ns, config_.locator.clock};
+    // Each AP's departure from the reference: the copy's error, and on
+    // re-copied clocks its wander since the last copy as well.
+    const double departure_ns2 = s.copy_interval_s > 0.0 ? copy_departure_cov_ns2(base, config_.locator.clock, 0.0)
+                                                         : s.reference_sigma_ns * s.reference_sigma_ns;
+    const SharedClockModel model{std::sqrt(departure_ns2), config_.locator.clock};
     const SharedClockPrior combined = shared_clock_prior(base, *t0, others, model);
     counters_.shared_clock_rejected += combined.messages_rejected;
     return combined.prior;

@@ -183,6 +183,7 @@ share_observations = false
 max_references = 5
 policy = "keep-first"
 clock_window_s = 20.0
+carry_clock = true
 fix_error_correlation_s = 45.0
 resync_interval_s = 30.0
 loss = "huber"
@@ -191,6 +192,7 @@ synced_ap_correlation_s = 60.0
 synced_ap_rate_sigma_ppb = 0.5
 synced_ap_shared_reference = true
 synced_ap_reference_sigma_ns = 4.5
+synced_ap_copy_interval_s = 10.0
 synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
 )", "test.toml");
     const auto& w = c.engine.wifi;
@@ -208,6 +210,7 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     EXPECT_EQ(w.locator.max_references, 5u);
     EXPECT_EQ(w.locator.policy, seampos::engine::ReferencePolicy::KeepFirst);
     EXPECT_DOUBLE_EQ(w.locator.clock_window_s, 20.0);
+    EXPECT_TRUE(w.locator.carry_clock);
     EXPECT_DOUBLE_EQ(w.locator.fix_error_correlation_s, 45.0);
     EXPECT_DOUBLE_EQ(w.ftm.locator.fix_error_correlation_s, 45.0);  // one receiver, one τ for both locators
     EXPECT_DOUBLE_EQ(w.sync.resync_interval_s, 30.0);
@@ -217,12 +220,14 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     EXPECT_DOUBLE_EQ(w.synced_aps.rate_sigma_ppb, 0.5);
     EXPECT_TRUE(w.synced_aps.shared_reference);
     EXPECT_DOUBLE_EQ(w.synced_aps.reference_sigma_ns, 4.5);
+    EXPECT_DOUBLE_EQ(w.synced_aps.copy_interval_s, 10.0);
     const std::vector<seampos::hal::MacAddress> bssids{{0x02, 0x5e, 0xa0, 0x01, 0x00, 0x02},
                                                        {0xaa, 0xbb, 0xcc, 0xdd, 0xee, 0xff}};
     EXPECT_EQ(w.synced_aps.bssids, bssids);
     for (const char* bad : {"synced_aps = [\"02:5E:A0:01:00\"]", "synced_aps = \"02:5E:A0:01:00:02\"",
                             "synced_aps = [7]", "synced_ap_sigma_ns = -1",
-                            "synced_ap_shared_reference = 1", "synced_ap_reference_sigma_ns = -2"}) {
+                            "synced_ap_shared_reference = 1", "synced_ap_reference_sigma_ns = -2",
+                            "synced_ap_copy_interval_s = -1"}) {
         EXPECT_THROW(parse_config(std::string("[engine.wifi]\n") + bad + "\n", "t.toml"), ConfigError) << bad;
     }
 }

@@ -170,7 +170,8 @@ TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
 
 // Net-time: APs set every 10 s to one reference clock copy its static offset
 // from UTC and its drift, so the engine takes them as set once, to the
-// reference's 58.7 ns, not as held on UTC between settings.
+// reference's 58.7 ns, not as held on UTC between settings. They copy it
+// every 10 s to 1 ns, and depart from it in between; copied once, at 0 s.
 TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
     const json e = evaluate_single("table4-1-single-network-resynced", 20.0);
     EXPECT_DOUBLE_EQ(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), 58.7);
@@ -179,7 +180,11 @@ TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
         EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_sigma_ns"].get<double>(), 58.7) << t;
         EXPECT_EQ(e["wifi_tests"][t]["config"]["synced_ap_correlation_s"].get<double>(), 0.0) << t;
         EXPECT_TRUE(e["wifi_tests"][t]["config"]["synced_ap_shared_reference"].get<bool>()) << t;
+        EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_reference_sigma_ns"].get<double>(), 1.0) << t;
+        EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_copy_interval_s"].get<double>(), 10.0) << t;
     }
+    const json once = evaluate_single("table4-1-single-network-synced", 20.0);
+    EXPECT_DOUBLE_EQ(once["wifi_config"]["synced_ap_copy_interval_s"].get<double>(), 0.0);
 }
 
 // A located AP's bound is that of the locator state that placed it. Test 3's

@@ -186,9 +186,11 @@ engine::SyncedApClocks synced_aps_of(const sim::Scenario& s) {
         // Every setting copies one reference clock, whose offset from UTC is static
         // and whose drift runs on: to the engine, a clock set to UTC once.
         out.offset_sigma_ns = std::max(1.0, s.wifi.ap_sync_sigma_ns);
-        // They copy it exactly (to 1 ns) at each setting, so they share its offset.
+        // They copy it exactly (to 1 ns) at each setting, so they share its
+        // offset, and wander off it between settings.
         out.shared_reference = true;
         out.reference_sigma_ns = 1.0;
+        out.copy_interval_s = s.wifi.ap_resync_s;
         return out;
     }
     const double wander_s2 = s.wifi.clock_noise.h0 * s.wifi.clock_noise.scale / 2.0 * s.wifi.ap_resync_s;
@@ -214,7 +216,9 @@ json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
             {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()},
             {"synced_ap_sigma_ns", r.wifi.synced_aps.offset_sigma_ns},
             {"synced_ap_correlation_s", r.wifi.synced_aps.correlation_s},
-            {"synced_ap_shared_reference", r.wifi.synced_aps.shared_reference}};
+            {"synced_ap_shared_reference", r.wifi.synced_aps.shared_reference},
+            {"synced_ap_reference_sigma_ns", r.wifi.synced_aps.reference_sigma_ns},
+            {"synced_ap_copy_interval_s", r.wifi.synced_aps.copy_interval_s}};
 }
 
 std::vector<ApSample> all_samples(const ReplayRun& run, std::vector<ApSample> DeviceRun::*which) {
