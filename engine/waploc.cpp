@@ -398,10 +398,11 @@ void ApLocator::start_new_window() {
 // its clock afresh rather than fight its data.
 void ApLocator::check_carried_clock() {
     if (!prior_ || !prior_->clock || !prior_->clock->usable) return;
-    const auto carried = waploc_detail::carried_offset(*prior_, t0_ns_, anchor_ns_, config_.clock);
-    const double range_m = carried ? -carried->b0_m : 0.0;
-    const double slack_m = carried ? kCarriedClockGateSigma * std::sqrt(std::max(carried->var_m2, 0.0)) : 0.0;
-    if (carried && range_m >= -slack_m && range_m <= kMaxBeaconRangeM + slack_m) return;
+    if (const auto carried = waploc_detail::carried_offset(*prior_, t0_ns_, anchor_ns_, config_.clock)) {
+        const double range_m = -carried->b0_m;
+        const double slack_m = kCarriedClockGateSigma * std::sqrt(std::max(carried->var_m2, 0.0));
+        if (range_m >= -slack_m && range_m <= kMaxBeaconRangeM + slack_m) return;
+    }
     prior_->clock->usable = false;
     ++counters_.clock_carries_dropped;
 }
