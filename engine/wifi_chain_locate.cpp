@@ -174,12 +174,11 @@ void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& loca
 ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const ApLocator& locator) {
     const auto& s = config_.synced_aps;
     ApOffsetPrior base{0.0, s.offset_sigma_ns, s.correlation_s};
-    if (s.shared_reference && s.correlation_s <= 0.0) {
-        base.copy_interval_s = s.copy_interval_s;
-        base.copy_sigma_ns = s.reference_sigma_ns;
-    }
+    if (!s.shared_reference || s.correlation_s > 0.0) return base;
+    base.copy_interval_s = s.copy_interval_s;
+    base.copy_sigma_ns = s.reference_sigma_ns;
     const auto t0 = locator.window_start_ns();
-    if (!s.shared_reference || s.correlation_s > 0.0 || !t0) return base;
+    if (!t0) return base;
     std::vector<SharedClockMessage> others;
     for (const auto& [other, message] : shared_clock_) {
         const auto rec = records_.find(other);
