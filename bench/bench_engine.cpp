@@ -3,7 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "engine/engine.hpp"
-#include "engine/fix.hpp"
+#include "engine/core/fix.hpp"
 
 using namespace seampos;
 

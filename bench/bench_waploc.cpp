@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "engine/sync.hpp"
-#include "engine/waploc.hpp"
+#include "engine/wifi/sync.hpp"
+#include "engine/wifi/waploc.hpp"
 
 namespace {
 

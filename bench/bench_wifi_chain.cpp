@@ -13,8 +13,8 @@
 #include "bench/wifi_bench_support.hpp"
 #include "drivers/wifi/monitor_frame.hpp"
 #include "drivers/wifi/pcap_file.hpp"
-#include "engine/sync.hpp"
-#include "engine/wifi_chain.hpp"
+#include "engine/wifi/sync.hpp"
+#include "engine/wifi/chain.hpp"
 
 namespace {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "engine/sync.hpp"
+#include "engine/wifi/sync.hpp"
 #include "tools/sim/core_random.hpp"
 #include "tools/sim/random.hpp"
 #include "tools/sim/wifi_frame.hpp"

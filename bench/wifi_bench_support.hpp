@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "engine/fix.hpp"
-#include "engine/frame.hpp"
-#include "engine/time.hpp"
-#include "engine/waploc.hpp"
+#include "engine/core/fix.hpp"
+#include "engine/core/frame.hpp"
+#include "engine/time/clock_mapper.hpp"
+#include "engine/wifi/waploc.hpp"
 
 namespace seampos::bench {
 

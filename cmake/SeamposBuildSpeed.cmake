@@ -138,19 +138,19 @@ set(SEAMPOS_UNITY_EXCLUDE_BUILTIN
 set(SEAMPOS_UNITY_SKIP_FILES_BUILTIN
     drivers/gnss/gpsd_source.cpp   # its own kNmeaStream vs gnss/nmea_stream.hpp's
     tools/sim/gnss_sim.cpp         # kNsPerS in an anonymous namespace, as in world.cpp
-    tests/daemon/test_time_protocol.cpp  # parse_line() in an anonymous namespace, as in test_protocol.cpp
-    tests/replay/test_tty_source.cpp     # local kLines shadows test_roundtrip.cpp's (-Wshadow)
-    tests/replay/test_import_nmea.cpp    # kS in an anonymous namespace, as in test_pacing.cpp
+    tests/daemon/core/test_time_protocol.cpp  # parse_line() in an anonymous namespace, as in test_protocol.cpp
+    tests/drivers/replay/test_tty_source.cpp     # local kLines shadows test_roundtrip.cpp's (-Wshadow)
+    tests/tools/cli/test_import_nmea.cpp    # kS in an anonymous namespace
     # The WiFi chain files under daily edit (issue #5): ftm_locator.cpp defines
     # unit_from, Problem and Line in an anonymous namespace, as waploc.cpp does;
     # the others are compiled alone too, so the next helper added there cannot
     # break the engine's batch.
-    engine/ftm_locator.cpp
-    engine/waploc.cpp
-    engine/waploc_problem.cpp
-    engine/wifi_chain.cpp
-    engine/wifi_chain_locate.cpp
-    engine/wifi_chain_ftm.cpp
+    engine/wifi/ftm/ftm_locator.cpp
+    engine/wifi/waploc.cpp
+    engine/wifi/waploc_problem.cpp
+    engine/wifi/chain.cpp
+    engine/wifi/chain_locate.cpp
+    engine/wifi/ftm/chain_ftm.cpp
 )
 
 function(_seampos_skip_unity_files target)

@@ -11,20 +11,20 @@ if(GIT_FOUND)
     endif()
 endif()
 
-add_library(seampos_protocol STATIC protocol.cpp encode.cpp)
+add_library(seampos_protocol STATIC socket/protocol.cpp socket/encode.cpp)
 target_link_libraries(seampos_protocol
     PUBLIC seampos_engine nlohmann_json::nlohmann_json
     PRIVATE seampos_warnings)
 target_compile_definitions(seampos_protocol PRIVATE SEAMPOS_REV="${SEAMPOS_REV}")
 
 add_library(seampos_daemon_lib STATIC
-    cli.cpp
-    client_server.cpp
-    config.cpp
-    daemon.cpp
-    event_loop.cpp
-    listener.cpp
-    notify.cpp
+    core/cli.cpp
+    core/daemon.cpp
+    core/event_loop.cpp
+    core/notify.cpp
+    config/config.cpp
+    socket/client_server.cpp
+    socket/listener.cpp
 )
 target_link_libraries(seampos_daemon_lib
     PUBLIC seampos_protocol seampos_drivers seampos_engine spdlog::spdlog
@@ -32,7 +32,7 @@ target_link_libraries(seampos_daemon_lib
     PRIVATE seampos_warnings)
 target_compile_definitions(seampos_daemon_lib PRIVATE SEAMPOS_REV="${SEAMPOS_REV}")
 
-add_executable(seamposd main.cpp)
+add_executable(seamposd core/main.cpp)
 target_link_libraries(seamposd PRIVATE seampos_daemon_lib seampos_warnings)
 install(TARGETS seamposd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
-include(apmap.cmake)
+include(apmap/apmap.cmake)

@@ -16,7 +16,7 @@ std::optional<Geodetic> geodetic_of(const hal::GnssFix& g) {
 
 }  // namespace
 
-Engine::Engine(EngineConfig config) : config_(config), arbiter_(config.gnss), wifi_(config.wifi) {
+Engine::Engine(EngineConfig config) : config_(config), gnss_fix_(config.gnss), arbiter_(config.wifi.gnss_fresh_s), wifi_(config.wifi) {
     if (config_.origin) frame_.emplace(*config_.origin);
 }
 
@@ -33,7 +33,7 @@ std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
             } else if constexpr (std::is_same_v<T, hal::WifiBeacon>) {
                 return on_beacon(meas);
             } else if constexpr (std::is_same_v<T, hal::WifiRange>) {
-                return arbitrate_wifi(meas.device, wifi_.on_range(meas, clock_mapping(meas.device)));
+                return arbitrate_wifi(wifi_.on_range(meas, clock_mapping(meas.device)));
             } else {
                 return std::nullopt;  // sky and source events feed later modules
             }
@@ -73,13 +73,13 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
         ++counters_.gnss_without_position;
         return std::nullopt;
     }
-    auto fix = arbiter_.from_gnss(g, *frame_);
+    auto fix = gnss_fix_.from_gnss(g, *frame_);
     if (!fix) {
         ++counters_.gnss_without_position;
         return std::nullopt;
     }
     ++counters_.fixes;
-    last_gnss_[fix->device] = *fix;
+    arbiter_.note_gnss(*fix);
     keep_module_fix(*fix);
     publish_fix(*fix);
     share_observations(fix->device, wifi_.on_gnss_fix(*fix, *frame_));
@@ -87,23 +87,14 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
 }
 
 std::optional<Fix> Engine::on_beacon(const hal::WifiBeacon& b) {
-    return arbitrate_wifi(b.device, wifi_.on_beacon(b, clock_mapping(b.device), frame_));
+    return arbitrate_wifi(wifi_.on_beacon(b, clock_mapping(b.device), frame_));
 }
 
-// The arbiter's rule for WiFi (beacon TOA or FTM; docs/wifi-chain.md):
-// published when the device has no recent GNSS fix, or when WiFi's
-// horizontal σ is smaller.
-std::optional<Fix> Engine::arbitrate_wifi(const std::string& device, WifiOutput out) {
+// WiFi's candidate (beacon TOA or FTM) goes to the arbiter (engine/core/arbiter.hpp).
+std::optional<Fix> Engine::arbitrate_wifi(WifiOutput out) {
     if (!out.fix) return std::nullopt;
     keep_module_fix(*out.fix);
-    const auto g = last_gnss_.find(device);
-    if (g != last_gnss_.end() && g->second.t_utc && out.fix->t_utc) {
-        const double age_s = hal::seconds_between(hal::to_ns(*g->second.t_utc), hal::to_ns(*out.fix->t_utc));
-        if (age_s <= config_.wifi.gnss_fresh_s &&
-            horizontal_sigma_m(g->second.cov_enu_m2) <= horizontal_sigma_m(out.fix->cov_enu_m2)) {
-            return std::nullopt;
-        }
-    }
+    if (!arbiter_.publishes(*out.fix)) return std::nullopt;
     ++counters_.fixes;
     ++counters_.wifi_fixes;
     return out.fix;

@@ -9,12 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "engine/arbiter.hpp"
-#include "engine/fix.hpp"
-#include "engine/frame.hpp"
-#include "engine/peer.hpp"
-#include "engine/time.hpp"
-#include "engine/wifi_chain.hpp"
+#include "engine/core/arbiter.hpp"
+#include "engine/core/fix.hpp"
+#include "engine/core/frame.hpp"
+#include "engine/core/gnss_fix.hpp"
+#include "engine/core/peer.hpp"
+#include "engine/time/clock_mapper.hpp"
+#include "engine/wifi/chain.hpp"
 #include "hal/measurement.hpp"
 
 namespace seampos::engine {
@@ -55,7 +56,7 @@ public:
     // Every device's mapper, ordered by device id.
     const std::map<std::string, ClockMapper>& clocks() const { return clocks_; }
 
-    // Peer link (engine/peer.hpp): each GNSS fix the engine makes is published
+    // Peer link (engine/core/peer.hpp): each GNSS fix the engine makes is published
     // on `link` (nullptr: none). The link must outlive the engine or be reset.
     void set_peer_link(PeerLink* link) { peer_link_ = link; }
     // A peer's message, from the link. Keeps the newest GNSS fix of each peer.
@@ -76,13 +77,14 @@ private:
 
     std::optional<Fix> on_gnss(const hal::GnssFix& g);
     std::optional<Fix> on_beacon(const hal::WifiBeacon& b);
-    std::optional<Fix> arbitrate_wifi(const std::string& device, WifiOutput out);
+    std::optional<Fix> arbitrate_wifi(WifiOutput out);
     void keep_module_fix(const Fix& fix);
     void share_observations(const std::string& device, std::vector<PeerApObservation> observations);
     ClockMapper& clock_of(const std::string& device);
 
     EngineConfig config_;
     std::optional<LocalFrame> frame_;
+    GnssFixBuilder gnss_fix_;
     Arbiter arbiter_;
     EngineCounters counters_;
     std::map<std::string, ClockMapper> clocks_;
@@ -92,7 +94,6 @@ private:
     std::map<std::string, PeerGnssFix> peer_fixes_;
     WifiChain wifi_;
     std::vector<Fix> module_fixes_;
-    std::map<std::string, Fix> last_gnss_;  // by device: the arbiter's comparison
 };
 
 }  // namespace seampos::engine

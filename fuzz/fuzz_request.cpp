@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "daemon/protocol.hpp"
+#include "daemon/socket/protocol.hpp"
 
 namespace proto = seampos::daemon::protocol;
 

@@ -16,7 +16,7 @@
 #include <string_view>
 
 #include "drivers/gnss/gpsd_decode.hpp"
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 

@@ -13,7 +13,7 @@
 #include <string_view>
 
 #include "drivers/gnss/nmea_stream.hpp"
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 

@@ -1,5 +1,5 @@
 #include "drivers/imu/iio_files.hpp"
-#include "drivers/parse_number.hpp"
+#include "drivers/common/parse_number.hpp"
 
 #include <charconv>
 #include <fstream>

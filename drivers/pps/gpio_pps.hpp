@@ -19,7 +19,7 @@
 #include <string_view>
 
 #include "drivers/pps/kernel_pps.hpp"
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 

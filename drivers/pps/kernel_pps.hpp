@@ -25,7 +25,7 @@
 #include <string>
 #include <string_view>
 
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 

@@ -1,5 +1,5 @@
 #include "drivers/pps/pps_csv.hpp"
-#include "drivers/parse_number.hpp"
+#include "drivers/common/parse_number.hpp"
 
 #include <charconv>
 

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <deque>
 
-#include "drivers/parse_number.hpp"
+#include "drivers/common/parse_number.hpp"
 #include "drivers/wifi/nl80211_socket.hpp"
 
 namespace seampos::drivers::wifi {

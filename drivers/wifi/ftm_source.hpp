@@ -10,7 +10,7 @@
 // next interval tries again; a session that has not completed `timeout` after
 // its start is counted as timed out and forgotten (late results are still
 // emitted, counted as stale); a socket that cannot be opened is retried with
-// the shared backoff (drivers/reconnect.hpp).
+// the shared backoff (drivers/common/reconnect.hpp).
 //
 // The I/O sits behind FtmTransport so the scheduling and request/result logic
 // runs in tests with a fake transport and libnl message buffers; the real
@@ -27,7 +27,7 @@
 #include <string_view>
 #include <vector>
 
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"
 #include "hal/source.hpp"

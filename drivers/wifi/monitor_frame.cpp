@@ -3,7 +3,7 @@
 #include <zlib.h>
 
 #include "drivers/wifi/beacon.hpp"
-#include "drivers/wifi/le_bytes.hpp"
+#include "drivers/common/le_bytes.hpp"
 #include "drivers/wifi/radiotap.hpp"
 
 namespace seampos::drivers::wifi {

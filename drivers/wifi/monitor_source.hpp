@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "drivers/reconnect.hpp"
+#include "drivers/common/reconnect.hpp"
 #include "drivers/registry.hpp"
 #include "drivers/wifi/monitor_frame.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"

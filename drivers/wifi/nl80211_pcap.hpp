@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "drivers/pcap_writer.hpp"
+#include "drivers/common/pcap_writer.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"
 
 struct pcap;

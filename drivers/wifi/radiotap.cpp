@@ -2,7 +2,7 @@
 
 #include <limits>
 
-#include "drivers/wifi/le_bytes.hpp"
+#include "drivers/common/le_bytes.hpp"
 
 namespace seampos::drivers::wifi {
 

@@ -10,5 +10,5 @@ target_sources(seampos_drivers PRIVATE
     wifi/beacon.cpp
     wifi/monitor_frame.cpp
     wifi/pcap_file.cpp
-    pcap_writer.cpp)
+    common/pcap_writer.cpp)
 target_link_libraries(seampos_drivers PRIVATE PkgConfig::LIBPCAP PkgConfig::ZLIB_WIFI)

@@ -1,3 +1,4 @@
-add_executable(test_engine test_frame.cpp test_arbiter.cpp test_error_figures.cpp test_engine.cpp)
-target_link_libraries(test_engine PRIVATE seampos_engine seampos_test_support seampos_warnings)
-gtest_discover_tests(test_engine PROPERTIES LABELS unit)
+add_subdirectory(estimation)
+add_subdirectory(core)
+add_subdirectory(time)
+add_subdirectory(wifi)

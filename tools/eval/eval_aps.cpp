@@ -7,7 +7,7 @@
 #include <regex>
 #include <set>
 
-#include "engine/crlb.hpp"
+#include "engine/estimation/crlb.hpp"
 #include "tools/sim/ap_clock.hpp"
 #include "tools/sim/scenario.hpp"
 

@@ -4,7 +4,7 @@
 #include <memory>
 #include <sstream>
 
-#include "engine/waploc.hpp"
+#include "engine/wifi/waploc.hpp"
 #include "tools/eval/eval.hpp"
 
 namespace seampos::tools {

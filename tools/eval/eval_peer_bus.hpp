@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/peer.hpp"
+#include "engine/core/peer.hpp"
 
 namespace seampos::eval {
 

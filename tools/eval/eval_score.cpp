@@ -3,7 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 
-#include "engine/crlb.hpp"
+#include "engine/estimation/crlb.hpp"
 #include "tools/sim/core_gnss.hpp"
 
 namespace seampos::eval {

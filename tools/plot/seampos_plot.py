@@ -20,7 +20,7 @@ import sys
 EXIT_BAD_INPUT = 1
 EXIT_NO_MATPLOTLIB = 3
 
-# Fixed colours per engine module (engine/fix.cpp to_string), so one module
+# Fixed colours per engine module (engine/core/fix.cpp to_string), so one module
 # looks the same in every figure of every scenario.
 MODULE_COLOURS = {
     "gnss": "#1f77b4",

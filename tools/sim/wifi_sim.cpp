@@ -10,7 +10,7 @@
 #include "tools/sim/core_random.hpp"
 #include "tools/sim/wifi_ftm.hpp"
 #include "tools/sim/scenario.hpp"
-#include "drivers/pcap_writer.hpp"
+#include "drivers/common/pcap_writer.hpp"
 
 namespace seampos::sim {
 

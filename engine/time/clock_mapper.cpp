@@ -1,0 +1,358 @@
+#include "engine/time/clock_mapper.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace seampos::engine {
+
+namespace {
+
+constexpr std::int64_t kNs = hal::kNsPerSecond;
+constexpr std::int64_t kDoubledBelowNs = kNs / 2;
+constexpr std::size_t kEdgesKept = 8;
+constexpr std::int64_t kSecondsPerDay = 86'400;
+// Plausible ranges: a monotonic clock under ~36 years of uptime, a UTC time
+// between 1980 (GPS epoch) and 2200. Outside them the sums below could overflow.
+constexpr std::int64_t kMonoMaxNs = std::int64_t{1} << 60;
+constexpr std::int64_t kUtcMinNs = 315'964'800 * kNs;
+constexpr std::int64_t kUtcMaxNs = 7'258'118'400 * kNs;
+
+bool plausible_mono(std::int64_t t_ns) { return t_ns >= 0 && t_ns <= kMonoMaxNs; }
+
+// Floor division, so times before 1970 (or a device's negative monotonic
+// readings in tests) still label the second they fall in.
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+    std::int64_t q = a / b;
+    if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+    return q;
+}
+
+std::int64_t round_to_second(std::int64_t t_ns) { return floor_div(t_ns + kNs / 2, kNs); }
+
+// Leap seconds are inserted or removed only at the end of a UTC day, so a
+// one-second disagreement there is trusted at once; elsewhere it needs confirming.
+bool at_day_boundary(std::int64_t label_s) {
+    const std::int64_t sod = label_s - floor_div(label_s, kSecondsPerDay) * kSecondsPerDay;
+    return sod == 0 || sod == kSecondsPerDay - 1;
+}
+
+}  // namespace
+
+ClockMapper::ClockMapper(ClockMapperConfig config) : config_(config) {}
+
+void ClockMapper::note_event(std::int64_t t_ns) {
+    t_last_event_ns_ = t_last_event_ns_ ? std::max(*t_last_event_ns_, t_ns) : t_ns;
+}
+
+void ClockMapper::fold_offset() {
+    const auto whole = static_cast<std::int64_t>(std::llround(x_(0)));
+    anchor_utc_ns_ += whole;
+    x_(0) -= static_cast<double>(whole);
+}
+
+void ClockMapper::predict_to(std::int64_t t_ns) {
+    const std::int64_t dt_ns = t_ns - t_k_ns_;
+    if (dt_ns == 0) return;
+    const double dt_s = hal::seconds_of(dt_ns);
+    const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
+    x_ = clock_model::transition(x_, dt_s);
+    p_ = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+    anchor_utc_ns_ += dt_ns;  // the anchor follows t_k, so x_(0) stays a small residual
+    t_k_ns_ = t_ns;
+    fold_offset();
+}
+
+// z − h(x) for an observed UTC time at t_k: integer parts first, so the double
+// only ever holds the residual.
+double ClockMapper::innovation_ns(std::int64_t z_utc_ns) const {
+    return static_cast<double>(z_utc_ns - anchor_utc_ns_) - clock_model::measurement(x_);
+}
+
+// Gated Kalman update with the Joseph-form covariance; false when gated.
+bool ClockMapper::update(double innovation, double r_ns2) {
+    const Eigen::RowVector2d h = clock_model::measurement_jacobian();
+    Eigen::Matrix<double, 1, 1> s;
+    s(0, 0) = (h * p_ * h.transpose())(0, 0) + r_ns2;
+    const auto s_ldlt = s.ldlt();
+    Eigen::Matrix<double, 1, 1> y;
+    y(0, 0) = innovation;
+    const double chi2 = (y.transpose() * s_ldlt.solve(y))(0, 0);
+    if (!(chi2 <= config_.gate_chi2)) {
+        ++counters_.gated;
+        return false;
+    }
+    const Eigen::Vector2d k = s_ldlt.solve(h * p_).transpose();
+    const Eigen::Matrix2d i_kh = Eigen::Matrix2d::Identity() - k * h;
+    x_ += k * innovation;
+    p_ = i_kh * p_ * i_kh.transpose() + k * r_ns2 * k.transpose();
+    p_ = 0.5 * (p_ + p_.transpose());
+    fold_offset();
+    return true;
+}
+
+double ClockMapper::predicted_sigma_ns(std::int64_t t_ns) const {
+    const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
+    const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
+    const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+    return std::sqrt(std::max(p(0, 0), 0.0));
+}
+
+std::optional<std::int64_t> ClockMapper::predicted_label(std::int64_t t_ns) const {
+    if (mode_ != Mode::Pps || predicted_sigma_ns(t_ns) > config_.label_sigma_max_ns) {
+        return std::nullopt;
+    }
+    const std::int64_t dt_ns = t_ns - t_k_ns_;
+    const double residual_ns = x_(0) + x_(1) * hal::seconds_of(dt_ns);
+    return round_to_second(anchor_utc_ns_ + dt_ns + std::llround(residual_ns));
+}
+
+// Re-initialises the offset on a labelled edge; a rate learnt before (from
+// NMEA, or from PPS before an unlock) is kept, since latency does not bias it.
+void ClockMapper::start_pps(std::int64_t t_ns, std::int64_t label_s) {
+    reanchor(t_ns, label_s * kNs, config_.pps_sigma_ns, Mode::Pps);
+}
+
+// Restarts the offset at `anchor_utc_ns` observed at `t_ns` (sigma `offset_sigma_ns`),
+// keeping a rate already learnt (predicted to t_ns) or starting it at zero.
+void ClockMapper::reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns,
+                           Mode mode) {
+    if (rate_known_) {
+        predict_to(t_ns);
+    } else {
+        x_(1) = 0.0;
+        p_(1, 1) = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
+    }
+    t_k_ns_ = t_ns;
+    anchor_utc_ns_ = anchor_utc_ns;
+    x_(0) = 0.0;
+    p_(0, 0) = offset_sigma_ns * offset_sigma_ns;
+    p_(0, 1) = p_(1, 0) = 0.0;
+    rate_known_ = true;
+    mode_ = mode;
+    consecutive_gated_ = 0;
+}
+
+void ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
+    if (mode_ != Mode::Pps) {
+        start_pps(t_ns, label_s);
+        return;
+    }
+    predict_to(t_ns);
+    const double r = config_.pps_sigma_ns * config_.pps_sigma_ns;
+    if (update(innovation_ns(label_s * kNs), r)) {
+        consecutive_gated_ = 0;
+        return;
+    }
+    // A gated edge is forgotten, so a spurious edge cannot make the next good one "doubled".
+    if (!edges_.empty() && edges_.back().t_ns == t_ns) edges_.pop_back();
+    if (++consecutive_gated_ >= config_.unlock_after_gated) {
+        // The labels no longer fit (e.g. a suspend stopped CLOCK_MONOTONIC while
+        // UTC ran on): relabel from the next NMEA time.
+        ++counters_.unlocks;
+        mode_ = Mode::None;
+        consecutive_gated_ = 0;
+        edges_.clear();
+    }
+}
+
+void ClockMapper::apply_step(std::int64_t t_ns, std::int64_t step_s) {
+    anchor_utc_ns_ += step_s * kNs;
+    for (Edge& e : edges_) {
+        if (e.t_ns >= t_ns && e.label_s) *e.label_s += step_s;
+    }
+    last_step_ = TimeStep{hal::mono_from_ns(t_ns), step_s * kNs};
+    ++counters_.steps;
+    pending_step_s_.reset();
+    pending_step_count_ = 0;
+}
+
+// An NMEA time names the second of an edge already labelled: they must agree.
+// A whole-second disagreement is a leap second at a day boundary (trusted at
+// once), or a receiver's time correction once it repeats.
+void ClockMapper::check_label(Edge& edge, std::int64_t claimed_s) {
+    if (*edge.label_s == claimed_s) {
+        pending_step_s_.reset();
+        pending_step_count_ = 0;
+        return;
+    }
+    ++counters_.labels_inconsistent;
+    const std::int64_t delta_s = claimed_s - *edge.label_s;
+    if (pending_step_s_ == delta_s) {
+        ++pending_step_count_;
+    } else {
+        pending_step_s_ = delta_s;
+        pending_step_count_ = 1;
+        pending_step_t_ns_ = edge.t_ns;
+    }
+    const bool leap = (delta_s == 1 || delta_s == -1) && at_day_boundary(claimed_s);
+    if (leap) pending_step_t_ns_ = edge.t_ns;
+    if (leap || pending_step_count_ >= config_.step_confirmations) {
+        apply_step(pending_step_t_ns_, delta_s);
+    }
+}
+
+// The latest accepted edge at or before t_rx, if close enough to be the one it names.
+ClockMapper::Edge* ClockMapper::edge_named_by(std::int64_t t_rx_ns) {
+    for (auto it = edges_.rbegin(); it != edges_.rend(); ++it) {
+        if (it->t_ns > t_rx_ns) continue;
+        return (t_rx_ns - it->t_ns < config_.max_edge_pairing_ns) ? &*it : nullptr;
+    }
+    return nullptr;
+}
+
+void ClockMapper::on_pps(const hal::PpsEdge& edge) {
+    const std::int64_t t_ns = hal::to_ns(edge.t_assert);
+    ++counters_.edges;
+    if (!plausible_mono(t_ns)) {
+        ++counters_.rejected;
+        return;
+    }
+    if (!edges_.empty() || t_prev_edge_ns_) {
+        const std::int64_t last_ns = edges_.empty() ? *t_prev_edge_ns_ : edges_.back().t_ns;
+        const std::int64_t dt_ns = t_ns - last_ns;
+        if (dt_ns < 0) {
+            ++counters_.edges_out_of_order;
+            return;
+        }
+        if (dt_ns < kDoubledBelowNs) {
+            ++counters_.edges_doubled;
+            return;
+        }
+    }
+    count_missing(t_ns);
+    note_event(t_ns);
+
+    std::optional<std::int64_t> claimed;
+    if (claim_ && t_ns > claim_->t_rx_ns && t_ns - claim_->t_rx_ns < config_.max_edge_pairing_ns) {
+        claimed = claim_->label_s;
+    }
+    claim_.reset();
+
+    edges_.push_back(Edge{t_ns, predicted_label(t_ns)});
+    if (edges_.size() > kEdgesKept) {
+        if (!edges_.front().label_s) ++counters_.edges_unlabelled;
+        edges_.pop_front();
+    }
+    Edge& e = edges_.back();
+    if (e.label_s && claimed) {
+        check_label(e, *claimed);
+    } else if (claimed) {
+        e.label_s = claimed;
+    }
+    if (e.label_s) pps_update(t_ns, *e.label_s);
+}
+
+// Whole seconds between this edge and the previous one (gated ones included),
+// measured with the estimated rate.
+void ClockMapper::count_missing(std::int64_t t_ns) {
+    if (t_prev_edge_ns_) {
+        const double rate = rate_known_ ? x_(1) * 1e-9 : 0.0;
+        const double gap_s = hal::seconds_of(t_ns - *t_prev_edge_ns_) * (1.0 + rate);
+        const auto n = static_cast<std::int64_t>(std::llround(gap_s));
+        if (n > 1) counters_.edges_missing += static_cast<std::uint64_t>(n - 1);
+    }
+    t_prev_edge_ns_ = t_ns;
+}
+
+void ClockMapper::init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns) {
+    reanchor(t_rx_ns, z_utc_ns, config_.nmea_latency_jitter_sigma_ns, Mode::Nmea);
+}
+
+// NMEA-only time: z = t_utc + mean latency observes utc(t_rx). Only the
+// jitter enters the filter; the constant latency bias is added on output.
+void ClockMapper::nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns) {
+    const std::int64_t z_ns = t_utc_ns + config_.nmea_latency_mean_ns;
+    if (mode_ == Mode::None) {
+        init_nmea(t_rx_ns, z_ns);
+        return;
+    }
+    predict_to(t_rx_ns);
+    const double r = config_.nmea_latency_jitter_sigma_ns * config_.nmea_latency_jitter_sigma_ns;
+    const double innov = innovation_ns(z_ns);
+    if (update(innov, r)) {
+        consecutive_gated_ = 0;
+        return;
+    }
+    const auto step_s = static_cast<std::int64_t>(std::llround(innov * 1e-9));
+    const double rest_ns = innov - static_cast<double>(step_s) * 1e9;
+    const double sigma_ns = std::sqrt(p_(0, 0) + r);
+    if ((step_s == 1 || step_s == -1) && at_day_boundary(floor_div(t_utc_ns, kNs)) &&
+        std::abs(rest_ns) * std::abs(rest_ns) <= config_.gate_chi2 * sigma_ns * sigma_ns) {
+        --counters_.gated;  // not an outlier: the leap second
+        apply_step(t_rx_ns, step_s);
+        update(rest_ns, r);
+        return;
+    }
+    if (++consecutive_gated_ >= config_.unlock_after_gated) {
+        ++counters_.unlocks;
+        init_nmea(t_rx_ns, z_ns);
+    }
+}
+
+void ClockMapper::on_gnss_time(hal::MonoTime t_rx, hal::UtcTime t_utc_of_epoch) {
+    const std::int64_t t_rx_ns = hal::to_ns(t_rx);
+    const std::int64_t t_utc_ns = hal::to_ns(t_utc_of_epoch);
+    ++counters_.nmea;
+    if (!plausible_mono(t_rx_ns) || t_utc_ns < kUtcMinNs || t_utc_ns > kUtcMaxNs) {
+        ++counters_.rejected;
+        return;
+    }
+    note_event(t_rx_ns);
+    const std::int64_t second_s = floor_div(t_utc_ns, kNs);
+
+    if (config_.labelling == PpsLabelling::NmeaNamesFollowingEdge) {
+        claim_ = Claim{t_rx_ns, second_s};
+    } else if (Edge* e = edge_named_by(t_rx_ns)) {
+        if (e->label_s) {
+            check_label(*e, second_s);
+        } else {
+            e->label_s = second_s;
+            pps_update(e->t_ns, second_s);
+        }
+    }
+    if (mode_ == Mode::Pps) {
+        // PPS extrapolated so long that NMEA alone is better: fall back to it.
+        const double nmea_sigma = std::hypot(config_.nmea_latency_bias_sigma_ns,
+                                             config_.nmea_latency_jitter_sigma_ns);
+        if (predicted_sigma_ns(t_rx_ns) <= nmea_sigma) return;
+        init_nmea(t_rx_ns, t_utc_ns + config_.nmea_latency_mean_ns);
+        edges_.clear();
+        return;
+    }
+    nmea_update(t_rx_ns, t_utc_ns);
+}
+
+std::optional<ClockMapping> ClockMapper::mapping() const {
+    if (mode_ == Mode::None) return std::nullopt;
+    const std::int64_t t_ref_ns = std::max(t_last_event_ns_.value_or(t_k_ns_), t_k_ns_);
+    const std::int64_t dt_ns = t_ref_ns - t_k_ns_;
+    const double dt_s = hal::seconds_of(dt_ns);
+    const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
+    const Eigen::Vector2d x = clock_model::transition(x_, dt_s);
+    const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+
+    ClockMapping m;
+    m.quality = mode_ == Mode::Pps ? TimeQuality::Pps : TimeQuality::Nmea;
+    m.t_ref = hal::mono_from_ns(t_ref_ns);
+    const auto whole = static_cast<std::int64_t>(std::llround(x(0)));
+    m.offset_ns = anchor_utc_ns_ + dt_ns + whole - t_ref_ns;
+    m.frac_ns = x(0) - static_cast<double>(whole);
+    m.rate_ppb = x(1);
+    m.cov_ns_ppb = p;
+    m.sigma_rate_ppb = std::sqrt(std::max(p(1, 1), 0.0));
+    m.bias_sigma_ns = mode_ == Mode::Nmea ? config_.nmea_latency_bias_sigma_ns : 0.0;
+    m.noise = config_.noise;
+    m.last_step = last_step_;
+    m.sigma_ns = m.sigma_at_ns(m.t_ref);
+    return m;
+}
+
+std::optional<MappedTime> ClockMapper::to_utc(hal::MonoTime t) const {
+    const auto m = mapping();
+    if (!m) return std::nullopt;
+    return m->map(t);
+}
+
+}  // namespace seampos::engine

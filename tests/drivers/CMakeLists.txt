@@ -1,0 +1,6 @@
+add_subdirectory(common)
+add_subdirectory(gnss)
+add_subdirectory(pps)
+add_subdirectory(wifi)
+add_subdirectory(imu)
+add_subdirectory(replay)

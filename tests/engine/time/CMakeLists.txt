@@ -1,0 +1,3 @@
+add_executable(test_time test_clock_mapper.cpp test_clock_events.cpp)
+target_link_libraries(test_time PRIVATE seampos_engine seampos_test_support seampos_warnings)
+gtest_discover_tests(test_time PROPERTIES LABELS unit)

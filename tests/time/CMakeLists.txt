@@ -1,3 +1,0 @@
-add_executable(test_time test_clock_model.cpp test_clock_mapper.cpp test_clock_events.cpp)
-target_link_libraries(test_time PRIVATE seampos_engine seampos_test_support seampos_warnings)
-gtest_discover_tests(test_time PROPERTIES LABELS unit)

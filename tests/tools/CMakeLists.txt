@@ -1,0 +1,4 @@
+add_subdirectory(cli)
+add_subdirectory(sim)
+add_subdirectory(eval)
+add_subdirectory(plot)
