@@ -6,7 +6,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(SEAMPOS_WERROR "Treat warnings as errors" ON)
+# Off for packagers and other compilers; every preset and CI turn it on.
+option(SEAMPOS_WERROR "Treat warnings as errors" OFF)
 option(SEAMPOS_BUILD_TESTS "Build the test suite" ON)
 option(SEAMPOS_BUILD_BENCH "Build the benchmarks" ON)
 option(SEAMPOS_BUILD_FUZZ "Build libFuzzer targets (clang only)" OFF)

@@ -74,9 +74,17 @@ std::optional<IioScanType> parse_scan_type(std::string_view s) {
 std::string format_scan_type(const IioScanType& t) {
     std::string s = t.big_endian ? "be:" : "le:";
     s += t.is_signed ? 's' : 'u';
-    s += std::to_string(t.real_bits) + "/" + std::to_string(t.storage_bits);
-    if (t.repeat > 1) s += "X" + std::to_string(t.repeat);
-    s += ">>" + std::to_string(t.shift);
+    // Appended piece by piece: GCC 12 at -O2/-O3 reports a false -Wrestrict on
+    // `"literal" + std::string` (a packager's Release build without a preset).
+    s += std::to_string(t.real_bits);
+    s += '/';
+    s += std::to_string(t.storage_bits);
+    if (t.repeat > 1) {
+        s += 'X';
+        s += std::to_string(t.repeat);
+    }
+    s += ">>";
+    s += std::to_string(t.shift);
     return s;
 }
 
