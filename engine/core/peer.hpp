@@ -1,4 +1,4 @@
-// The peer link between cooperating devices (DESIGN.md "Peer link"): what one
+// The peer link between cooperating devices (docs/architecture.md "The peer link"): what one
 // device's engine tells the others, and the two ends an engine talks through.
 // The evaluator links engines in process (tools/eval/eval_peer_bus.hpp); the
 // daemon's UDP multicast link implements the same interface. Plain data here:

@@ -40,7 +40,7 @@ struct BtSpec {
 
     // Realistic error model: LE Channel Sounding-like round-trip ToF (0.5 ns units).
     std::string realistic_ranging = "cs";  // "cs" | "rssi"
-    double cs_sigma_m = 0.15;               // vendors claim ~10-20 cm (thesis-notes)
+    double cs_sigma_m = 0.15;               // vendors claim ~10-20 cm (docs/references.md)
     double cs_nlos_bias_per_wall_m = 0.3;   // chosen: excess path through each wall
     double realistic_rssi_sigma_db = 3.0;   // LE HCI_Read_RSSI "+-6 dB" = 2 sigma
     double rssi_path_loss_exponent = 2.0;   // RSSI-only ranging inverts a log-distance model
