@@ -66,7 +66,7 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
         ++counters_.gnss_without_time;
     }
     if (!frame_) {
-        // The first usable fix anchors the local frame (DESIGN: "or the first good fix").
+        // The first usable fix anchors the local frame (docs/architecture.md: "or the first good fix").
         if (auto origin = geodetic_of(g)) frame_.emplace(*origin);
     }
     if (!frame_) {
