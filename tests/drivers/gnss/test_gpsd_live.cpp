@@ -143,10 +143,14 @@ TEST(GpsdLive, FixesThroughRealGpsdSurviveItsRestart) {
     ASSERT_FALSE(sink.events.empty());
     EXPECT_EQ(sink.events.front().kind, Kind::Opened);
     expect_mt3339_position(sink);
-    // gpsd reports 2D until the epoch's GSA says 3D; the log's fixes are 3D from then on.
-    const auto it = std::find_if(sink.fixes.begin(), sink.fixes.end(),
-                                 [](const auto& f) { return f.mode == hal::FixMode::Fix3D; });
-    ASSERT_NE(it, sink.fixes.end()) << "no 3D fix";
+    // gpsd reports 2D until the epoch's GSA says 3D; the log's fixes are 3D from
+    // then on. Its first 3D reports can come before an RMC has dated an epoch or
+    // a GGA has given its altitude (gpsfake shows the same; on a loaded machine
+    // gpsd reports a partial epoch more often), so the first complete one is checked.
+    const auto it = std::find_if(sink.fixes.begin(), sink.fixes.end(), [](const auto& f) {
+        return f.mode == hal::FixMode::Fix3D && f.t_utc.has_value() && f.alt_msl_m.has_value();
+    });
+    ASSERT_NE(it, sink.fixes.end()) << "no dated 3D fix with an altitude";
     const hal::GnssFix& first = *it;
     EXPECT_EQ(first.quality, hal::GnssQuality::Differential);
     ASSERT_TRUE(first.alt_msl_m);
