@@ -7,6 +7,7 @@
 #   bench/eval-compare.py before/ after/
 # sils-20-piconets (160 phones, 600 s) is shortened to SEAMPOS_SNAPSHOT_LONG_S
 # seconds (default 60) so a snapshot takes minutes, not an hour.
+# SEAMPOS_SNAPSHOT_SCENARIOS="a b" limits it to those bundled scenarios.
 #   bench/eval-snapshot.sh BUILD_DIR OUT_DIR [SEED...]   (default seeds: 1 2)
 set -euo pipefail
 build=$1
@@ -20,7 +21,11 @@ long_s=${SEAMPOS_SNAPSHOT_LONG_S:-60}
 mkdir -p "${out}"
 work=$(mktemp -d)
 trap 'rm -rf "${work}"' EXIT
-mapfile -t scenarios < <("${seampos}" sim --list | awk 'NF {print $1}')
+if [ -n "${SEAMPOS_SNAPSHOT_SCENARIOS:-}" ]; then
+    read -r -a scenarios <<< "${SEAMPOS_SNAPSHOT_SCENARIOS}"
+else
+    mapfile -t scenarios < <("${seampos}" sim --list | awk 'NF {print $1}')
+fi
 for name in "${scenarios[@]}"; do
     scenario="${name}"
     if [ "${name}" = sils-20-piconets ]; then
