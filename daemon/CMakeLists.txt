@@ -23,6 +23,13 @@ add_library(seampos_daemon_lib STATIC
     core/event_loop.cpp
     core/notify.cpp
     config/config.cpp
+    config/daemon_tables.cpp
+    config/engine_core.cpp
+    config/engine_gnss.cpp
+    config/engine_time.cpp
+    config/engine_wifi.cpp
+    config/sources.cpp
+    config/table_reader.cpp
     socket/client_server.cpp
     socket/listener.cpp
 )

@@ -16,6 +16,11 @@ std::optional<Geodetic> geodetic_of(const hal::GnssFix& g) {
 
 }  // namespace
 
+std::optional<ConfigProblem> EngineConfig::validate() const {
+    if (auto problem = wifi.validate()) return problem->within("wifi");
+    return std::nullopt;
+}
+
 Engine::Engine(EngineConfig config) : config_(config), gnss_fix_(config.gnss), arbiter_(config.wifi.gnss_fresh_s), wifi_(config.wifi) {
     if (config_.origin) frame_.emplace(*config_.origin);
 }

@@ -16,6 +16,7 @@
 #include "engine/core/peer.hpp"
 #include "engine/time/clock_mapper.hpp"
 #include "engine/wifi/chain.hpp"
+#include "hal/counter_list.hpp"
 #include "hal/measurement.hpp"
 
 namespace seampos::engine {
@@ -27,6 +28,9 @@ struct EngineConfig {
     WifiChainConfig wifi;            // AP sync, AP location, WiFi positioning (docs/wifi-chain.md)
 
     bool operator==(const EngineConfig&) const = default;
+    // Every module's rules across its fields: the first one broken (its field
+    // path from here, e.g. "wifi.ftm.locator.fix_error_correlation_s"), or nothing.
+    std::optional<ConfigProblem> validate() const;
 };
 
 struct EngineCounters {
@@ -39,6 +43,17 @@ struct EngineCounters {
     std::uint64_t peer_dropped = 0;           // unknown version or a sequence already seen (replay)
     std::uint64_t wifi_fixes = 0;             // published fixes with source wifi
 };
+
+inline hal::CounterList list_counters(const EngineCounters& c) {
+    return {{"measurements", c.measurements, "measurements given to the engine"},
+            {"fixes", c.fixes, "fixes published (GNSS and WiFi)"},
+            {"gnss_without_position", c.gnss_without_position, "GNSS epochs with no usable position: no fix"},
+            {"gnss_without_time", c.gnss_without_time, "GNSS epochs without a dated UTC time: the clock is not fed"},
+            {"peer_sent", c.peer_sent, "messages published on the peer link"},
+            {"peer_received", c.peer_received, "peer messages accepted"},
+            {"peer_dropped", c.peer_dropped, "peer messages dropped: unknown version or a sequence already seen"},
+            {"wifi_fixes", c.wifi_fixes, "published fixes with source wifi"}};
+}
 
 class Engine final : public PeerReceiver {
 public:

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "daemon/apmap/ap_map.hpp"
+#include "hal/counter_list.hpp"
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -37,6 +38,17 @@ struct ApMapStoreCounters {
     std::uint64_t errors = 0;          // SQLite errors (open, write, commit)
     std::uint64_t set_aside = 0;       // corrupt files renamed aside
 };
+
+// Named store_* because STATUS shows them beside the sync's in one ap_map.counters.
+inline hal::CounterList list_counters(const ApMapStoreCounters& c) {
+    return {{"store_loaded", c.loaded, "entries read from the file at open"},
+            {"store_bad_rows", c.bad_rows, "rows that could not be read back (skipped)"},
+            {"store_commits", c.commits, "upsert transactions committed"},
+            {"store_upserted", c.upserted, "entries in them"},
+            {"store_rejected", c.rejected, "entries refused by validation"},
+            {"store_errors", c.errors, "SQLite errors (open, write, commit)"},
+            {"store_set_aside", c.set_aside, "corrupt files renamed aside"}};
+}
 
 enum class ApMapOpenState : std::uint8_t {
     Open,         // usable

@@ -47,6 +47,14 @@ struct ApMapSyncCounters {
     std::uint64_t invalid_records = 0;   // records validate_entry refused (never written)
 };
 
+inline hal::CounterList list_counters(const ApMapSyncCounters& c) {
+    return {{"given_to_engine", c.given_to_engine, "stored entries handed to the engine at start-up"},
+            {"commits", c.commits, "commits that wrote a batch"},
+            {"committed_entries", c.committed_entries, "entries in those commits"},
+            {"failed_commits", c.failed_commits, "commits the store refused or failed: retried next time"},
+            {"invalid_records", c.invalid_records, "AP records refused by validation (never written)"}};
+}
+
 class ApMapSync {
 public:
     // `file` empty: no persistence (the map lives in the engine only). When

@@ -59,8 +59,19 @@ struct SourceConfig {
     std::map<std::string, std::uint32_t> key_lines;
 };
 
+// A key written under the name it had before a rename: still read (for one
+// release), and the daemon logs this so the file can be updated.
+struct ConfigWarning {
+    std::string file;
+    std::uint32_t line = 0;
+    std::string key;                    // the old dotted key, as written
+    std::vector<std::string> new_keys;  // what it is now (two when one old key set two fields)
+    std::string message() const;        // "file:line: key 'old' is deprecated: write 'new' ..."
+};
+
 struct Config {
     std::filesystem::path file;  // where it was read from (empty: defaults only)
+    std::vector<ConfigWarning> warnings;  // old key names read from the file
     DaemonSettings daemon;
     engine::EngineConfig engine;
     std::vector<SourceConfig> sources;
@@ -75,7 +86,8 @@ struct ConfigError : std::runtime_error {
     std::string key;     // dotted path, e.g. "engine.gnss.uere_m"
 };
 
-// Parses TOML text; `file` is only used in messages. Throws ConfigError.
+// Parses TOML text; `file` is only used in messages. Throws ConfigError, also
+// when the engine refuses the settings (engine::EngineConfig::validate).
 Config parse_config(std::string_view text, const std::string& file);
 // Reads and parses a file. Throws ConfigError (also for a missing file).
 Config load_config(const std::filesystem::path& file);

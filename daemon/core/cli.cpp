@@ -1,6 +1,8 @@
 // Command-line parsing and the merge of command line over config file.
 #include "daemon/core/cli.hpp"
 
+#include <spdlog/spdlog.h>
+
 // GCC 12 reports a false -Wnull-dereference inside CLI11's header-only string
 // functions (inlined std::vector<std::string> growth); it is not in our code.
 #if defined(__GNUC__) && !defined(__clang__)
@@ -148,6 +150,9 @@ Config build_config(const CliOptions& o) {
     }
     apply_cli(c, o);
     validate(c);
+    // At start-up and on every SIGHUP, so a file still using old key names is
+    // noticed before the release that stops reading them.
+    for (const ConfigWarning& w : c.warnings) spdlog::warn("{}", w.message());
     return c;
 }
 

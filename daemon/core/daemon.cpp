@@ -39,29 +39,6 @@ const char* kind_name(hal::SourceEvent::Kind k) {
     return "unknown";
 }
 
-std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::WifiCounters& w) {
-    return {{"beacons", w.beacons},
-            {"beacons_unmapped", w.beacons_unmapped},
-            {"rx_timestamp_used", w.rx_timestamp_used},
-            {"rx_kernel_time_used", w.rx_kernel_time_used},
-            {"too_coarse", w.too_coarse},
-            {"unpaired", w.unpaired},
-            {"observations", w.observations},
-            {"peer_observations", w.peer_observations},
-            {"ranges", w.ranges},
-            {"position_attempts", w.position_attempts},
-            {"positions", w.positions},
-            {"locks", w.locks},
-            {"locations_withdrawn", w.locations_withdrawn},
-            {"tracker_updates", w.tracker_updates},
-            {"tracker_gated", w.tracker_gated},
-            {"tracks_lost", w.tracks_lost},
-            {"synced_contradicted", w.synced_contradicted},
-            {"utc_clock_ranges", w.utc_clock_ranges},
-            {"shared_clock_rejected", w.shared_clock_rejected},
-            {"clock_carries_dropped", w.clock_carries_dropped}};
-}
-
 // An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).
 bool edge_accepted(const engine::ClockCounters& before, const engine::ClockCounters& after) {
     return after.edges_doubled == before.edges_doubled &&
@@ -441,15 +418,13 @@ std::string Daemon::status_response() {
                              {{"records", w.records}, {"bytes", w.bytes},
                               {"dropped", w.dropped}, {"write_errors", w.write_errors}}});
     }
-    const auto& e = engine_->counters();
-    s.engine = {{"measurements", e.measurements}, {"fixes", e.fixes},
-                {"gnss_without_position", e.gnss_without_position},
-                {"gnss_without_time", e.gnss_without_time}, {"wifi_fixes", e.wifi_fixes}};
+    protocol::append_counters(s.engine, engine::list_counters(engine_->counters()));
     s.clocks = clock_statuses();
     for (const auto& [k, v] : counters_) s.engine.emplace_back(k, v);
     s.clients = server_.counters();
     s.listeners = server_.listener_descriptions();
-    s.wifi = wifi_counters(engine_->wifi().counters());
+    protocol::append_counters(s.wifi, engine::list_counters(engine_->wifi().counters()));
+    protocol::append_counters(s.ftm, engine::list_counters(engine_->wifi().ftm_counters()));
     s.ap_map = ap_map_status();
     return protocol::encode_status(s);
 }
@@ -459,21 +434,12 @@ std::optional<protocol::ApMapStatus> Daemon::ap_map_status() const {
     protocol::ApMapStatus m;
     m.file = ap_map_->file();
     m.state = ap_map_->state();
-    const ApMapSyncCounters& c = ap_map_->counters();
-    m.counters = {{"given_to_engine", c.given_to_engine}, {"commits", c.commits},
-                  {"committed_entries", c.committed_entries}, {"failed_commits", c.failed_commits},
-                  {"invalid_records", c.invalid_records}};
+    protocol::append_counters(m.counters, list_counters(ap_map_->counters()));
     if (const ApMapStore* store = ap_map_->store()) {
         m.last_error = store->last_error();
         m.entries = store->entries().size();
         m.last_revision = store->last_revision();
-        const ApMapStoreCounters& sc = store->counters();
-        for (const auto& kv : std::vector<std::pair<std::string, std::uint64_t>>{
-                 {"store_loaded", sc.loaded}, {"store_bad_rows", sc.bad_rows}, {"store_commits", sc.commits},
-                 {"store_upserted", sc.upserted}, {"store_rejected", sc.rejected},
-                 {"store_errors", sc.errors}, {"store_set_aside", sc.set_aside}}) {
-            m.counters.push_back(kv);
-        }
+        protocol::append_counters(m.counters, list_counters(store->counters()));
     }
     return m;
 }

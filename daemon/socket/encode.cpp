@@ -110,23 +110,15 @@ ojson clock_object(const std::string& device, const engine::ClockMapping& m) {
     return j;
 }
 
-ojson clock_counters_object(const engine::ClockCounters& c) {
-    return ojson{{"edges", c.edges},
-                 {"edges_doubled", c.edges_doubled},
-                 {"edges_missing", c.edges_missing},
-                 {"edges_out_of_order", c.edges_out_of_order},
-                 {"edges_unlabelled", c.edges_unlabelled},
-                 {"nmea", c.nmea},
-                 {"rejected", c.rejected},
-                 {"gated", c.gated},
-                 {"labels_inconsistent", c.labels_inconsistent},
-                 {"steps", c.steps},
-                 {"unlocks", c.unlocks}};
-}
-
 ojson counters_object(const std::vector<std::pair<std::string, std::uint64_t>>& counters) {
     ojson j = ojson::object();
     for (const auto& [name, value] : counters) j[name] = value;
+    return j;
+}
+
+ojson counters_object(const hal::CounterList& counters) {
+    ojson j = ojson::object();
+    for (const auto& c : counters) j[std::string(c.name)] = c.value;
     return j;
 }
 
@@ -257,7 +249,7 @@ std::string encode_status(const StatusSnapshot& s) {
             o["device"] = c.device;
             o["quality"] = "none";
         }
-        o["counters"] = clock_counters_object(c.counters);
+        o["counters"] = counters_object(engine::list_counters(c.counters));
         clocks.push_back(std::move(o));
     }
     j["class"] = "STATUS";
@@ -273,6 +265,7 @@ std::string encode_status(const StatusSnapshot& s) {
     j["listeners"] = s.listeners;
     j["clocks"] = std::move(clocks);
     j["wifi"] = counters_object(s.wifi);
+    j["ftm"] = counters_object(s.ftm);
     if (s.ap_map) {
         const ApMapStatus& m = *s.ap_map;
         ojson o;

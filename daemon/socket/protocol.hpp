@@ -14,6 +14,7 @@
 
 #include "engine/core/fix.hpp"
 #include "engine/time/clock_mapper.hpp"
+#include "hal/counter_list.hpp"
 #include "hal/source.hpp"
 #include "hal/time.hpp"
 
@@ -153,14 +154,22 @@ struct ApMapStatus {
     std::vector<std::pair<std::string, std::uint64_t>> counters;
 };
 
+using CounterValues = std::vector<std::pair<std::string, std::uint64_t>>;
+
+// Appends every counter of a module's own list (hal/counter_list.hpp), by its name.
+inline void append_counters(CounterValues& out, const hal::CounterList& list) {
+    for (const hal::CounterInfo& c : list) out.emplace_back(std::string(c.name), c.value);
+}
+
 struct StatusSnapshot {
     double uptime_s = 0.0;
-    std::vector<ClockStatus> clocks;
+    std::vector<ClockStatus> clocks;  // counters: engine::list_counters(ClockCounters)
     std::vector<SourceStatus> sources;
-    std::vector<std::pair<std::string, std::uint64_t>> engine;
+    CounterValues engine;             // engine::list_counters(EngineCounters), then the daemon's own
     ClientCounters clients;
     std::vector<std::string> listeners;  // "unix:/run/seampos/seampos.sock", "tcp:127.0.0.1:2947"
-    std::vector<std::pair<std::string, std::uint64_t>> wifi;  // engine WifiCounters
+    CounterValues wifi;               // engine::list_counters(WifiCounters)
+    CounterValues ftm;                // engine::list_counters(FtmCounters)
     std::optional<ApMapStatus> ap_map;
 };
 

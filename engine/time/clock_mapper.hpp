@@ -14,6 +14,7 @@
 
 #include "engine/core/clock_mapping.hpp"
 #include "engine/estimation/clock_model.hpp"
+#include "hal/counter_list.hpp"
 #include "hal/measurement.hpp"
 #include "hal/time.hpp"
 
@@ -61,6 +62,20 @@ struct ClockCounters {
     std::uint64_t steps = 0;                // whole-second label steps applied (leap seconds)
     std::uint64_t unlocks = 0;              // PPS lock lost after consecutive gated edges
 };
+
+inline hal::CounterList list_counters(const ClockCounters& c) {
+    return {{"edges", c.edges, "PPS edges received"},
+            {"edges_doubled", c.edges_doubled, "second edges within 0.5 s of the previous: dropped"},
+            {"edges_missing", c.edges_missing, "whole seconds without an edge, inferred from gaps"},
+            {"edges_out_of_order", c.edges_out_of_order, "edges earlier than the previous one: dropped"},
+            {"edges_unlabelled", c.edges_unlabelled, "edges never paired with a UTC second: not used"},
+            {"nmea", c.nmea, "NMEA times received"},
+            {"rejected", c.rejected, "times outside any plausible range: dropped"},
+            {"gated", c.gated, "edges or NMEA times over the innovation gate: rejected"},
+            {"labels_inconsistent", c.labels_inconsistent, "NMEA times naming another second than the edge's label"},
+            {"steps", c.steps, "whole-second label steps applied (leap seconds)"},
+            {"unlocks", c.unlocks, "PPS locks lost after consecutive gated edges"}};
+}
 
 class ClockMapper {
 public:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace seampos::engine {
@@ -65,6 +66,17 @@ WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base) {
     base.locator.clock_window_s = resync ? 10.0 : 0.0;
     base.sync.resync_interval_s = resync ? 10.0 : 0.0;
     return base;
+}
+
+std::optional<ConfigProblem> WifiChainConfig::validate() const {
+    if (ftm.locator.fix_error_correlation_s != locator.fix_error_correlation_s) {
+        std::ostringstream why;
+        why << "is " << ftm.locator.fix_error_correlation_s << " s but locator.fix_error_correlation_s is "
+            << locator.fix_error_correlation_s
+            << " s: one GNSS receiver's fix errors have one correlation time; set both alike";
+        return ConfigProblem{"ftm.locator.fix_error_correlation_s", why.str()};
+    }
+    return std::nullopt;
 }
 
 WifiChain::WifiChain(WifiChainConfig config) : config_(std::move(config)) {}

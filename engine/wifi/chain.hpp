@@ -24,9 +24,11 @@
 #include "engine/wifi/shared_clock.hpp"
 #include "engine/wifi/sync.hpp"
 #include "engine/core/clock_mapping.hpp"
+#include "engine/core/config_problem.hpp"
 #include "engine/wifi/waploc.hpp"
 #include "engine/wifi/position.hpp"
 #include "hal/wifi.hpp"
+#include "hal/counter_list.hpp"
 
 namespace seampos::engine {
 
@@ -120,6 +122,10 @@ struct WifiChainConfig {
     SyncedApClocks synced_aps;                // UTC-disciplined AP clocks as priors
 
     bool operator==(const WifiChainConfig&) const = default;
+    // The rules across fields the chain relies on; the first one broken, or
+    // nothing. One GNSS receiver's fix errors have one correlation time, so the
+    // beacon and FTM locators must take the same fix_error_correlation_s.
+    std::optional<ConfigProblem> validate() const;
 };
 
 // Whether a TOA solution counts as a location (AP map, socket, eval): valid,
@@ -195,6 +201,29 @@ struct WifiCounters {
     std::uint64_t clock_carries_dropped = 0;  // carried AP clocks a new window's first beacon contradicted (carry_clock)
 };
 
+inline hal::CounterList list_counters(const WifiCounters& c) {
+    return {{"beacons", c.beacons, "beacons heard"},
+            {"beacons_unmapped", c.beacons_unmapped, "beacons from a device with no clock mapping yet"},
+            {"rx_timestamp_used", c.rx_timestamp_used, "beacons timed by the radiotap timestamp"},
+            {"rx_kernel_time_used", c.rx_kernel_time_used, "beacons timed by the kernel receive time"},
+            {"too_coarse", c.too_coarse, "beacons timed coarser than max_locating_sigma_ns: sync only"},
+            {"unpaired", c.unpaired, "beacons with no GNSS fixes around them"},
+            {"observations", c.observations, "own pseudoranges given to an AP locator"},
+            {"peer_observations", c.peer_observations, "peers' pseudoranges given to an AP locator"},
+            {"ranges", c.ranges, "FTM ranges received"},
+            {"position_attempts", c.position_attempts, "WiFi positioning solves tried"},
+            {"positions", c.positions, "WiFi fixes made"},
+            {"locks", c.locks, "batch AP solutions handed to the tracker"},
+            {"locations_withdrawn", c.locations_withdrawn, "AP locations the locator moved away from"},
+            {"tracker_updates", c.tracker_updates, "AP tracker updates"},
+            {"tracker_gated", c.tracker_gated, "AP tracker updates rejected at the gate"},
+            {"tracks_lost", c.tracks_lost, "AP trackers diverged: back to batch solving"},
+            {"synced_contradicted", c.synced_contradicted, "APs configured as UTC-synced whose clock is not near UTC"},
+            {"utc_clock_ranges", c.utc_clock_ranges, "positioning ranges from a servo-held AP clock taken as UTC"},
+            {"shared_clock_rejected", c.shared_clock_rejected, "other APs' shared-reference offsets dropped at the gate"},
+            {"clock_carries_dropped", c.clock_carries_dropped, "carried AP clocks a new window's first beacon contradicted"}};
+}
+
 // ---- FTM counters ----
 struct FtmCounters {
     std::uint64_t ranges_used = 0;            // accepted (mapped to UTC, plausible)
@@ -206,6 +235,17 @@ struct FtmCounters {
     std::uint64_t position_attempts = 0;
     std::uint64_t positions = 0;              // WiFi fixes from FTM ranges
 };
+
+inline hal::CounterList list_counters(const FtmCounters& c) {
+    return {{"ranges_used", c.ranges_used, "FTM ranges accepted (mapped to UTC, plausible)"},
+            {"rejected", c.rejected, "FTM ranges without a clock mapping, or of implausible range or spread"},
+            {"paired", c.paired, "FTM ranges given to an AP's FTM locator at a GNSS position"},
+            {"unpaired", c.unpaired, "FTM ranges with no good GNSS fixes around them: positioning only"},
+            {"outliers", c.outliers, "outliers summed over the published FTM AP solutions"},
+            {"aps_located", c.aps_located, "APs whose location came to be the FTM one"},
+            {"position_attempts", c.position_attempts, "FTM positioning solves tried"},
+            {"positions", c.positions, "WiFi fixes from FTM ranges"}};
+}
 
 // What a beacon gives back to the engine.
 struct WifiOutput {

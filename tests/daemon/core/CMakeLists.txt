@@ -4,6 +4,7 @@
 add_executable(test_daemon_unit
     test_protocol.cpp
     test_config.cpp
+    test_counters.cpp
     test_event_loop.cpp
     test_time_protocol.cpp
 )

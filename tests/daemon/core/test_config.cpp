@@ -37,6 +37,8 @@ TEST(Config, ShippedDefaultFileParsesAndMatchesBuiltInDefaults) {
     EXPECT_DOUBLE_EQ(c.engine.gnss.vdop_over_hdop, d.engine.gnss.vdop_over_hdop);
     EXPECT_DOUBLE_EQ(c.daemon.client_stall_timeout_s, d.daemon.client_stall_timeout_s);
     EXPECT_NO_THROW(seampos::daemon::validate(c));
+    // The shipped file documents this release's keys, none of the old ones.
+    EXPECT_TRUE(c.warnings.empty()) << c.warnings.front().message();
 }
 
 TEST(Config, ReadsEverySection) {
@@ -166,8 +168,10 @@ TEST(Cli, UsageErrorsExitNonZero) {
     EXPECT_NE(std::get<int>(b), 0);
 }
 
-TEST(ConfigWifi, ReadsEveryKeyOfEngineWifi) {
-    const Config c = parse_config(R"(
+namespace {
+
+// The same settings in this release's keys and in the previous release's flat ones.
+constexpr const char* kWifiNewKeys = R"(
 [daemon]
 ap_map = "/tmp/somewhere/apmap.sqlite"
 [engine.wifi]
@@ -180,6 +184,43 @@ min_position_aps = 4
 position_interval_s = 2.0
 gnss_fresh_s = 3.0
 share_observations = false
+[engine.wifi.sync]
+resync_interval_s = 30.0
+[engine.wifi.locator]
+max_references = 5
+policy = "keep-first"
+clock_window_s = 20.0
+carry_clock = true
+fix_error_correlation_s = 45.0
+loss = "huber"
+[engine.wifi.ftm]
+enabled = false
+[engine.wifi.ftm.locator]
+fix_error_correlation_s = 45.0
+[engine.wifi.synced_aps]
+offset_sigma_ns = 20.0
+correlation_s = 60.0
+rate_sigma_ppb = 0.5
+shared_reference = true
+reference_sigma_ns = 4.5
+copy_interval_s = 10.0
+bssids = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
+)";
+
+constexpr const char* kWifiOldKeys = R"(
+[daemon]
+ap_map = "/tmp/somewhere/apmap.sqlite"
+[engine.wifi]
+enabled = false
+rx_clock = "monotonic"
+max_locating_sigma_ns = 500.0
+max_reference_sigma_m = 5
+max_ap_sigma_m = 12.5
+min_position_aps = 4
+position_interval_s = 2.0
+gnss_fresh_s = 3.0
+share_observations = false
+ftm = false
 max_references = 5
 policy = "keep-first"
 clock_window_s = 20.0
@@ -194,7 +235,9 @@ synced_ap_shared_reference = true
 synced_ap_reference_sigma_ns = 4.5
 synced_ap_copy_interval_s = 10.0
 synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
-)", "test.toml");
+)";
+
+void expect_wifi_keys_read(const Config& c) {
     const auto& w = c.engine.wifi;
     EXPECT_EQ(c.daemon.ap_map, "/tmp/somewhere/apmap.sqlite");
     EXPECT_TRUE(c.daemon.ap_map_given);
@@ -207,6 +250,7 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     EXPECT_DOUBLE_EQ(w.position_interval_s, 2.0);
     EXPECT_DOUBLE_EQ(w.gnss_fresh_s, 3.0);
     EXPECT_FALSE(w.share_observations);
+    EXPECT_FALSE(w.ftm.enabled);
     EXPECT_EQ(w.locator.max_references, 5u);
     EXPECT_EQ(w.locator.policy, seampos::engine::ReferencePolicy::KeepFirst);
     EXPECT_DOUBLE_EQ(w.locator.clock_window_s, 20.0);
@@ -224,12 +268,88 @@ synced_aps = ["02:5E:A0:01:00:02", "aa-bb-cc-dd-ee-ff"]
     const std::vector<seampos::hal::MacAddress> bssids{{0x02, 0x5e, 0xa0, 0x01, 0x00, 0x02},
                                                        {0xaa, 0xbb, 0xcc, 0xdd, 0xee, 0xff}};
     EXPECT_EQ(w.synced_aps.bssids, bssids);
-    for (const char* bad : {"synced_aps = [\"02:5E:A0:01:00\"]", "synced_aps = \"02:5E:A0:01:00:02\"",
-                            "synced_aps = [7]", "synced_ap_sigma_ns = -1",
-                            "synced_ap_shared_reference = 1", "synced_ap_reference_sigma_ns = -2",
-                            "synced_ap_copy_interval_s = -1"}) {
-        EXPECT_THROW(parse_config(std::string("[engine.wifi]\n") + bad + "\n", "t.toml"), ConfigError) << bad;
+}
+
+const seampos::daemon::ConfigWarning* warning_for(const Config& c, const std::string& old_key) {
+    for (const auto& w : c.warnings) {
+        if (w.key == old_key) return &w;
     }
+    return nullptr;
+}
+
+}  // namespace
+
+TEST(ConfigWifi, ReadsEveryKeyOfEngineWifi) {
+    const Config c = parse_config(kWifiNewKeys, "test.toml");
+    expect_wifi_keys_read(c);
+    EXPECT_TRUE(c.warnings.empty()) << c.warnings.front().message();
+    for (const char* bad : {"[engine.wifi.synced_aps]\nbssids = [\"02:5E:A0:01:00\"]",
+                            "[engine.wifi.synced_aps]\nbssids = \"02:5E:A0:01:00:02\"",
+                            "[engine.wifi.synced_aps]\nbssids = [7]", "[engine.wifi.synced_aps]\noffset_sigma_ns = -1",
+                            "[engine.wifi.synced_aps]\nshared_reference = 1",
+                            "[engine.wifi.synced_aps]\nreference_sigma_ns = -2",
+                            "[engine.wifi.synced_aps]\ncopy_interval_s = -1", "[engine.wifi]\nsynced_aps = [7]",
+                            "[engine.wifi]\nsynced_ap_sigma_ns = -1", "[engine.wifi]\nftm = 1",
+                            "[engine.wifi.locator]\nmax_refrences = 3", "[engine.wifi.ftm]\nenable = true"}) {
+        EXPECT_THROW(parse_config(std::string(bad) + "\n", "t.toml"), ConfigError) << bad;
+    }
+}
+
+TEST(ConfigRenamed, OldWifiKeysStillSetTheSameFieldsAndWarnNamingTheNewKey) {
+    const Config c = parse_config(kWifiOldKeys, "test.toml");
+    expect_wifi_keys_read(c);
+    EXPECT_EQ(c.engine, parse_config(kWifiNewKeys, "test.toml").engine);
+    const struct {
+        const char* old_key;
+        const char* new_key;
+    } renames[] = {{"engine.wifi.ftm", "engine.wifi.ftm.enabled"},
+                   {"engine.wifi.policy", "engine.wifi.locator.policy"},
+                   {"engine.wifi.max_references", "engine.wifi.locator.max_references"},
+                   {"engine.wifi.resync_interval_s", "engine.wifi.sync.resync_interval_s"},
+                   {"engine.wifi.synced_ap_sigma_ns", "engine.wifi.synced_aps.offset_sigma_ns"},
+                   {"engine.wifi.synced_aps", "engine.wifi.synced_aps.bssids"}};
+    for (const auto& r : renames) {
+        const auto* w = warning_for(c, r.old_key);
+        ASSERT_NE(w, nullptr) << r.old_key;
+        ASSERT_EQ(w->new_keys.size(), 1u) << r.old_key;
+        EXPECT_EQ(w->new_keys[0], r.new_key);
+        EXPECT_EQ(w->file, "test.toml");
+        EXPECT_GT(w->line, 0u);
+        EXPECT_NE(w->message().find(std::string("'") + r.new_key + "'"), std::string::npos) << w->message();
+    }
+    // One old key set both locators' τ: its warning names both new keys.
+    const auto* tau = warning_for(c, "engine.wifi.fix_error_correlation_s");
+    ASSERT_NE(tau, nullptr);
+    EXPECT_EQ(tau->new_keys, (std::vector<std::string>{"engine.wifi.locator.fix_error_correlation_s",
+                                                       "engine.wifi.ftm.locator.fix_error_correlation_s"}));
+    EXPECT_EQ(c.warnings.size(), 15u);  // every renamed key of the old block, once
+}
+
+TEST(ConfigRenamed, OneSettingUnderItsOldAndNewKeyIsAnError) {
+    auto e = expect_error("[engine.wifi]\npolicy = \"keep-first\"\n[engine.wifi.locator]\npolicy = \"keep-first\"\n");
+    EXPECT_EQ(e.key, "engine.wifi.locator.policy");
+    EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos) << e.what();
+    e = expect_error("[engine.wifi]\nsynced_ap_sigma_ns = 5\n[engine.wifi.synced_aps]\noffset_sigma_ns = 5\n");
+    EXPECT_EQ(e.key, "engine.wifi.synced_aps.offset_sigma_ns");
+    e = expect_error("[engine.wifi]\nfix_error_correlation_s = 5\n[engine.wifi.ftm.locator]\nfix_error_correlation_s = 5\n");
+    EXPECT_EQ(e.key, "engine.wifi.ftm.locator.fix_error_correlation_s");
+}
+
+TEST(ConfigEngine, TheEngineRefusesTwoCorrelationTimesForOneReceiver) {
+    seampos::engine::EngineConfig e;
+    EXPECT_FALSE(e.validate().has_value());
+    e.wifi.locator.fix_error_correlation_s = 10.0;
+    const auto problem = e.validate();
+    ASSERT_TRUE(problem.has_value());
+    EXPECT_EQ(problem->field, "wifi.ftm.locator.fix_error_correlation_s");
+    EXPECT_NE(problem->why.find("locator.fix_error_correlation_s is 10 s"), std::string::npos) << problem->why;
+    // Loading calls it, and names the key and its line.
+    const auto err = expect_error("[engine.wifi.ftm.locator]\n\nfix_error_correlation_s = 10\n");
+    EXPECT_EQ(err.key, "engine.wifi.ftm.locator.fix_error_correlation_s");
+    EXPECT_EQ(err.line, 3u);
+    EXPECT_NO_THROW(parse_config("[engine.wifi.locator]\nfix_error_correlation_s = 10\n"
+                                 "[engine.wifi.ftm.locator]\nfix_error_correlation_s = 10\n",
+                                 "t.toml"));
 }
 
 TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
@@ -253,6 +373,8 @@ TEST(ConfigWifi, DefaultsAndTheShippedFileAgree) {
     EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, w.sync.resync_interval_s);
     EXPECT_DOUBLE_EQ(c.engine.wifi.gnss_fresh_s, w.gnss_fresh_s);
     EXPECT_EQ(c.engine.wifi.synced_aps, w.synced_aps);
+    EXPECT_EQ(c.engine.wifi.ftm.enabled, w.ftm.enabled);
+    EXPECT_DOUBLE_EQ(c.engine.wifi.ftm.locator.fix_error_correlation_s, w.ftm.locator.fix_error_correlation_s);
 }
 
 TEST(ConfigWifi, ThesisTestIsAPresetTheOtherKeysRefine) {
@@ -265,7 +387,7 @@ TEST(ConfigWifi, ThesisTestIsAPresetTheOtherKeysRefine) {
         EXPECT_DOUBLE_EQ(c.engine.wifi.locator.clock_window_s, want.locator.clock_window_s) << t;
     }
     // Written before the preset in the file, max_references still wins over it.
-    const Config c = parse_config("[engine.wifi]\nmax_references = 9\nthesis_test = 4\n", "t.toml");
+    const Config c = parse_config("[engine.wifi]\nlocator.max_references = 9\nthesis_test = 4\n", "t.toml");
     EXPECT_EQ(c.engine.wifi.locator.max_references, 9u);
     EXPECT_DOUBLE_EQ(c.engine.wifi.sync.resync_interval_s, 10.0);
 }
@@ -278,10 +400,12 @@ TEST(ConfigWifi, ErrorsNameFileLineAndKey) {
     EXPECT_EQ(e.line, 3u);
     EXPECT_EQ(e.key, "engine.wifi.rx_clock");
     EXPECT_NE(std::string(e.what()).find("\"monotonic\""), std::string::npos) << e.what();
-    e = expect_error("[engine.wifi]\npolicy = \"best\"\n");
+    e = expect_error("[engine.wifi.locator]\npolicy = \"best\"\n");
+    EXPECT_EQ(e.key, "engine.wifi.locator.policy");
+    e = expect_error("[engine.wifi.locator]\nloss = 3\n");
+    EXPECT_EQ(e.key, "engine.wifi.locator.loss");
+    e = expect_error("[engine.wifi]\npolicy = \"best\"\n");  // an old key's error names it as written
     EXPECT_EQ(e.key, "engine.wifi.policy");
-    e = expect_error("[engine.wifi]\nloss = 3\n");
-    EXPECT_EQ(e.key, "engine.wifi.loss");
     e = expect_error("[engine.wifi]\nmin_position_aps = 2\n");
     EXPECT_EQ(e.key, "engine.wifi.min_position_aps");
     e = expect_error("[engine.wifi]\nmax_refrences = 3\n");

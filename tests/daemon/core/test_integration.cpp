@@ -215,6 +215,9 @@ TEST(Seamposd, AnswersRequestsRefusesASecondDaemonAndCleansUpOnSigterm) {
     const auto status = c.read_json(5s);
     ASSERT_TRUE(status);
     EXPECT_EQ((*status)["clients"]["connected"], 1);
+    // Every module's counters, listed by the module: the peer link's and FTM's too.
+    EXPECT_TRUE((*status)["engine"].contains("peer_received")) << status->dump();
+    EXPECT_TRUE((*status)["ftm"].contains("ranges_used")) << status->dump();
     const auto error = c.read_json(5s);
     ASSERT_TRUE(error);
     EXPECT_EQ((*error)["class"], "ERROR");
@@ -269,10 +272,13 @@ TEST(Seamposd, SighupReloadsLogLevelAndErrorModel) {
     EXPECT_TRUE(d.wait_for_log("configuration reloaded (log level info)", 5s)) << d.log();
     EXPECT_TRUE(d.wait_for_log("engine rebuilt (uere_m 2.5)", 5s)) << d.log();
     // Any engine key rebuilds it; the hand-written comparison before missed these.
+    // `ftm = false` is the previous release's key: read, and logged with its new name.
     std::ofstream(cfg) << "[daemon]\nlog_level = \"trace\"\n[engine.gnss]\nuere_m = 2.5\n"
                           "[engine.wifi]\nmax_located_sigma_m = 8.0\nftm = false\n";
     d.signal(SIGHUP);
     EXPECT_TRUE(d.wait_for_log("configuration reloaded (log level trace)", 5s)) << d.log();
+    EXPECT_NE(d.log().find("key 'engine.wifi.ftm': renamed: write 'engine.wifi.ftm.enabled'"), std::string::npos)
+        << d.log();
     const std::string log = d.log();
     const auto second = log.find("configuration reloaded (log level info)");
     ASSERT_NE(second, std::string::npos) << log;

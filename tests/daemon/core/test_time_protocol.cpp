@@ -145,7 +145,34 @@ TEST(TimeProtocol, PollAndStatusListClocks) {
     EXPECT_EQ(st["clocks"][1]["quality"], "none");
 }
 
-TEST(TimeConfig, TimeTableSetsTheClockMapper) {
+TEST(TimeConfig, EngineTimeTableSetsTheClockMapper) {
+    const auto c = parse_config(
+        "[engine.time]\nlabelling = \"nmea_before_edge\"\npps_sigma_ns = 50.0\nnmea_latency_mean_ns = -600000000\n"
+        "nmea_latency_bias_sigma_ns = 20e6\nnmea_latency_jitter_sigma_ns = 5.5e6\ngate_chi2 = 25\n"
+        "[engine.time.noise]\nh0 = 1e-20\nh_m2 = 1e-22\n",
+        "t.toml");
+    EXPECT_TRUE(c.warnings.empty());
+    const auto& t = c.engine.time;
+    EXPECT_EQ(t.labelling, engine::PpsLabelling::NmeaNamesFollowingEdge);
+    EXPECT_DOUBLE_EQ(t.pps_sigma_ns, 50.0);
+    EXPECT_EQ(t.nmea_latency_mean_ns, -600'000'000);
+    EXPECT_DOUBLE_EQ(t.nmea_latency_bias_sigma_ns, 20e6);
+    EXPECT_DOUBLE_EQ(t.nmea_latency_jitter_sigma_ns, 5.5e6);
+    EXPECT_DOUBLE_EQ(t.gate_chi2, 25.0);
+    EXPECT_DOUBLE_EQ(t.noise.h0, 1e-20);
+    EXPECT_DOUBLE_EQ(t.noise.h_m2, 1e-22);
+    // Omitted keys keep the mapper's defaults.
+    const engine::ClockMapperConfig d;
+    const auto e = parse_config("[engine.time]\npps_sigma_ns = 20\n", "t.toml").engine.time;
+    EXPECT_EQ(e.labelling, d.labelling);
+    EXPECT_EQ(e.nmea_latency_mean_ns, d.nmea_latency_mean_ns);
+    EXPECT_DOUBLE_EQ(e.gate_chi2, d.gate_chi2);
+    EXPECT_DOUBLE_EQ(e.nmea_latency_jitter_sigma_ns, d.nmea_latency_jitter_sigma_ns);
+}
+
+// The previous release's [time] table, in ms and sigmas: read as before, each
+// key with a warning naming its [engine.time] key.
+TEST(TimeConfig, OldTimeTableStillSetsTheClockMapperAndWarns) {
     const auto c = parse_config(
         "[time]\nlabelling = \"nmea_before_edge\"\npps_sigma_ns = 50.0\nnmea_latency_mean_ms = -600\n"
         "nmea_latency_bias_sigma_ms = 20\nnmea_latency_jitter_sigma_ms = 5.5\ngate_sigma = 5\n"
@@ -160,13 +187,16 @@ TEST(TimeConfig, TimeTableSetsTheClockMapper) {
     EXPECT_DOUBLE_EQ(t.gate_chi2, 25.0);
     EXPECT_DOUBLE_EQ(t.noise.h0, 1e-20);
     EXPECT_DOUBLE_EQ(t.noise.h_m2, 1e-22);
-    // Omitted keys keep the mapper's defaults.
-    const engine::ClockMapperConfig d;
-    const auto e = parse_config("[time]\npps_sigma_ns = 20\n", "t.toml").engine.time;
-    EXPECT_EQ(e.labelling, d.labelling);
-    EXPECT_EQ(e.nmea_latency_mean_ns, d.nmea_latency_mean_ns);
-    EXPECT_DOUBLE_EQ(e.gate_chi2, d.gate_chi2);
-    EXPECT_DOUBLE_EQ(e.nmea_latency_jitter_sigma_ns, d.nmea_latency_jitter_sigma_ns);
+    ASSERT_EQ(c.warnings.size(), 8u);
+    EXPECT_EQ(c.warnings[2].key, "time.nmea_latency_mean_ms");
+    EXPECT_EQ(c.warnings[2].line, 4u);
+    EXPECT_EQ(c.warnings[2].new_keys, std::vector<std::string>{"engine.time.nmea_latency_mean_ns"});
+    EXPECT_EQ(c.warnings[5].new_keys, std::vector<std::string>{"engine.time.gate_chi2"});
+    EXPECT_EQ(c.warnings[7].new_keys, std::vector<std::string>{"engine.time.noise.h_m2"});
+    EXPECT_NE(c.warnings[7].message().find("'engine.time.noise.h_m2'"), std::string::npos) << c.warnings[7].message();
+    // Both tables setting one field: an error, not a silent choice.
+    const auto e = config_error("[engine.time]\ngate_chi2 = 25\n[time]\ngate_sigma = 5\n");
+    EXPECT_EQ(e.key, "time.gate_sigma");
 }
 
 TEST(TimeConfig, ShippedDefaultTimeTableMatchesTheMapperDefaults) {
@@ -184,16 +214,20 @@ TEST(TimeConfig, ShippedDefaultTimeTableMatchesTheMapperDefaults) {
 }
 
 TEST(TimeConfig, BadTimeValuesNameLineAndKey) {
-    auto e = config_error("[time]\n\nlabelling = \"sometimes\"\n");
+    auto e = config_error("[engine.time]\n\nlabelling = \"sometimes\"\n");
     EXPECT_EQ(e.line, 3u);
-    EXPECT_EQ(e.key, "time.labelling");
-    e = config_error("[time]\npps_sigma_ns = -1\n");
-    EXPECT_EQ(e.key, "time.pps_sigma_ns");
+    EXPECT_EQ(e.key, "engine.time.labelling");
+    e = config_error("[engine.time]\npps_sigma_ns = -1\n");
+    EXPECT_EQ(e.key, "engine.time.pps_sigma_ns");
     EXPECT_EQ(e.line, 2u);
-    e = config_error("[time]\ngate_sigma = 1\n");
+    e = config_error("[engine.time]\ngate_chi2 = 1\n");
+    EXPECT_EQ(e.key, "engine.time.gate_chi2");
+    e = config_error("[engine.time.noise]\nh0 = 1\n");
+    EXPECT_EQ(e.key, "engine.time.noise.h0");
+    e = config_error("[time]\ngate_sigma = 1\n");  // an old key's error names it as written
     EXPECT_EQ(e.key, "time.gate_sigma");
-    e = config_error("[time]\nnmea_latency_ms = 100\n");
-    EXPECT_EQ(e.key, "time.nmea_latency_ms");
+    e = config_error("[engine.time]\nnmea_latency_ms = 100\n");
+    EXPECT_EQ(e.key, "engine.time.nmea_latency_ms");
     EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos);
 }
 
