@@ -69,9 +69,19 @@ WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base) {
 
 WifiChain::WifiChain(WifiChainConfig config) : config_(std::move(config)) {}
 
+ApState& WifiChain::ap_state(const hal::MacAddress& bssid) {
+    ApState& ap = aps_[bssid];
+    ap.record.bssid = bssid;
+    return ap;
+}
+
+const ApState* WifiChain::find_ap(const hal::MacAddress& bssid) const {
+    const auto it = aps_.find(bssid);
+    return it == aps_.end() ? nullptr : &it->second;
+}
+
 ApRecord& WifiChain::record_of(const hal::WifiBeacon& beacon) {
-    ApRecord& r = records_[beacon.bssid];
-    r.bssid = beacon.bssid;
+    ApRecord& r = ap_state(beacon.bssid).record;
     if (!beacon.ssid.empty()) r.ssid = beacon.ssid;
     if (beacon.freq_mhz) r.freq_mhz = beacon.freq_mhz;
     ++r.beacons;
@@ -115,9 +125,9 @@ std::optional<BeaconTiming> WifiChain::receive_timing(const hal::WifiBeacon& bea
 }
 
 bool WifiChain::located_for_use(const hal::MacAddress& bssid) const {
-    const auto it = records_.find(bssid);
-    return it != records_.end() && it->second.location.valid &&
-           horizontal_sigma_m(it->second.location.cov_enu_m2) <= config_.max_ap_sigma_m;
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->record.location.valid &&
+           horizontal_sigma_m(ap->record.location.cov_enu_m2) <= config_.max_ap_sigma_m;
 }
 
 // The device's position at t from its latest two fixes (extrapolated with
@@ -141,7 +151,7 @@ void WifiChain::update_sync(const hal::MacAddress& bssid, const DeviceState& dev
     const auto pos = position_at(dev, hal::to_ns(timing.t_rx_utc));
     if (!pos) return;
     if (located_for_use(bssid)) {
-        const ApSolution& ap = records_.at(bssid).location;
+        const ApSolution& ap = aps_.at(bssid).record.location;
         const Eigen::Vector3d los = *pos - ap.ap_enu_m;
         const double range = los.norm();
         const Eigen::Vector3d u = range > 0.0 ? Eigen::Vector3d(los / range) : Eigen::Vector3d::UnitX();
@@ -149,9 +159,10 @@ void WifiChain::update_sync(const hal::MacAddress& bssid, const DeviceState& dev
         timing.range_m = range;
         timing.range_sigma_m = std::sqrt(std::max(u.dot(cov * u), 0.0));
     }
-    auto it = syncs_.try_emplace(bssid, config_.sync).first;
-    it->second.on_beacon(timing);
-    records_[bssid].clock = it->second.state();
+    ApState& ap = ap_state(bssid);
+    if (!ap.sync) ap.sync.emplace(config_.sync);
+    ap.sync->on_beacon(timing);
+    ap.record.clock = ap.sync->state();
 }
 
 // A synced range from the clock state before this beacon updates it, so a
@@ -160,10 +171,10 @@ void WifiChain::remember_range(const hal::MacAddress& bssid, DeviceState& dev, c
                                bool common_clock) {
     if (!located_for_use(bssid) || timing.t_rx_sigma_ns > config_.max_locating_sigma_ns) return;
     std::optional<ApRangeInput> range = held_utc_range(bssid, timing);
-    const ApRecord& rec = records_.at(bssid);
-    const auto sync = syncs_.find(bssid);
-    if (!range && sync != syncs_.end()) {
-        if (auto state = sync->second.state(); state && !state->includes_propagation) {
+    const ApState& ap = aps_.at(bssid);
+    const ApRecord& rec = ap.record;
+    if (!range && ap.sync) {
+        if (auto state = ap.sync->state(); state && !state->includes_propagation) {
             range = synced_range(timing, *state, config_.sync.noise, rec.location.ap_enu_m,
                                  rec.location.cov_enu_m2);
         }

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/wifi/ap_state.hpp"
 #include "engine/wifi/ap_tracker.hpp"
 #include "engine/core/fix.hpp"
 #include "engine/wifi/ftm/ftm_locator.hpp"
@@ -44,7 +45,7 @@ enum class RxTimestampClock : std::uint8_t {
 };
 const char* to_string(RxTimestampClock c);
 
-// ---- FTM (802.11mc ranges; engine/wifi/ftm/chain_ftm.cpp, docs/wifi-ftm-engine.md) ----
+// FTM (802.11mc ranges; engine/wifi/ftm/chain_ftm.cpp, docs/wifi-ftm-engine.md).
 struct WifiFtmConfig {
     bool enabled = true;
     FtmLocatorConfig locator;
@@ -54,7 +55,6 @@ struct WifiFtmConfig {
 
     bool operator==(const WifiFtmConfig&) const = default;
 };
-// ---- end FTM ----
 
 // APs whose clocks are set to UTC (PTP or GNSS at the AP; the thesis's §4.5.3
 // WAPs "synchronised based on GNSS time"): waploc then takes their clock's
@@ -136,29 +136,6 @@ bool location_contradicted(const ApSolution& latest, const ApSolution& located);
 // on top of `base`. Throws std::invalid_argument for other numbers.
 WifiChainConfig waploc_thesis_test(int test, WifiChainConfig base = {});
 
-// Which estimate ApRecord::location holds (FTM: docs/wifi-ftm-engine.md).
-enum class ApLocationSource : std::uint8_t { BeaconToa, Ftm };
-
-// One AP as the engine knows it (the daemon maps it onto its ApMapEntry).
-struct ApRecord {
-    hal::MacAddress bssid{};
-    std::string ssid;
-    std::optional<int> freq_mhz;
-    std::uint64_t beacons = 0;                // heard by any device of this engine
-    std::uint64_t observations = 0;           // pseudoranges given to the locator (own + peers')
-    std::optional<hal::UtcTime> last_heard_utc;
-    ApSolution location;                      // .valid once located (engine/waploc)
-    std::optional<ApClockState> clock;        // engine/sync, from this engine's own beacons
-    std::vector<std::string> devices;         // ids whose observations contributed, sorted
-    bool loaded = false;                      // came from a stored map (load_ap), not yet re-solved
-    std::uint64_t revision = 0;               // the chain's revision when this record last changed
-    // FTM: the FTM locator's latest solution; location_source says whether
-    // `location` holds beacon TOA (waploc, or a stored entry) or the FTM position.
-    std::optional<FtmApSolution> ftm;
-    ApLocationSource location_source = ApLocationSource::BeaconToa;
-    bool synced_contradicted = false;         // configured as UTC-synced, but its clock is far from UTC
-};
-
 // An AP from a stored map: WGS84, so it does not depend on the local frame of
 // the run that stored it.
 struct StoredAp {
@@ -195,7 +172,7 @@ struct WifiCounters {
     std::uint64_t clock_carries_dropped = 0;  // carried AP clocks a new window's first beacon contradicted (carry_clock)
 };
 
-// ---- FTM counters ----
+// FTM's own counters (engine/wifi/ftm/chain_ftm.cpp).
 struct FtmCounters {
     std::uint64_t ranges_used = 0;            // accepted (mapped to UTC, plausible)
     std::uint64_t rejected = 0;               // no clock mapping, or implausible range / spread
@@ -234,7 +211,8 @@ public:
     // Held until `frame` exists (the engine passes it on every call).
     void load_ap(const StoredAp& stored);
 
-    const std::map<hal::MacAddress, ApRecord>& aps() const { return records_; }
+    // Every AP's record, in bssid order.
+    ApRecords aps() const { return ApRecords(aps_); }
     // Records changed after `revision` (the daemon persists these), bssid order.
     std::vector<ApRecord> changed_since(std::uint64_t revision) const;
     std::uint64_t revision() const { return revision_; }
@@ -243,7 +221,6 @@ public:
     const ApTracker* tracker(const hal::MacAddress& bssid) const;
     const WifiCounters& counters() const { return counters_; }
     const WifiChainConfig& config() const { return config_; }
-    // ---- FTM ----
     const FtmLocator* ftm_locator(const hal::MacAddress& bssid) const;
     const FtmCounters& ftm_counters() const { return ftm_counters_; }
 
@@ -264,15 +241,30 @@ private:
         ApRangeInput range;
         bool common_clock = false;   // the receive time went through the device's mapper
     };
+    struct FtmRange {                // an FTM range waiting for its pairing or positioning
+        hal::MacAddress bssid{};
+        hal::MonoTime t_mono;
+        std::int64_t t_utc_ns = 0;
+        double range_m = 0.0;
+        double var_m2 = 0.0;
+    };
+    struct FtmDeviceState {
+        bool heard = false;            // this device has sent FTM ranges
+        std::deque<FtmRange> waiting;  // for the next GNSS fix
+        std::deque<FtmRange> recent;   // the latest per AP, for positioning
+    };
     struct DeviceState {
         std::deque<TimedFix> fixes;  // the latest two
         std::deque<WaitingBeacon> waiting;
         std::deque<RecentRange> recent;
+        FtmDeviceState ftm;          // engine/wifi/ftm/chain_ftm.cpp
         std::optional<std::int64_t> last_position_utc_ns;
         std::optional<Eigen::Vector2d> last_en_m;  // the latest fix of any source, a start
         double last_up_m = 0.0;                    // the latest GNSS height: the assumed one
     };
 
+    ApState& ap_state(const hal::MacAddress& bssid);  // created, with its record, on first use
+    const ApState* find_ap(const hal::MacAddress& bssid) const;
     ApRecord& record_of(const hal::WifiBeacon& beacon);
     std::optional<BeaconTiming> receive_timing(const hal::WifiBeacon& beacon, const ClockMapping& mapping,
                                                bool& common_clock);
@@ -298,39 +290,21 @@ private:
     void apply_loads(const LocalFrame& frame);
     void touch(ApRecord& record) { record.revision = ++revision_; }
 
-    // ---- FTM (engine/wifi/ftm/chain_ftm.cpp) ----
-    struct FtmRange {
-        hal::MacAddress bssid{};
-        hal::MonoTime t_mono;
-        std::int64_t t_utc_ns = 0;
-        double range_m = 0.0;
-        double var_m2 = 0.0;
-    };
-    struct FtmDeviceState {
-        std::deque<FtmRange> waiting;  // for the next GNSS fix
-        std::deque<FtmRange> recent;   // the latest per AP, for positioning
-    };
+    // FTM (engine/wifi/ftm/chain_ftm.cpp)
     void ftm_on_gnss_fix(const std::string& device, const LocalFrame& frame);
     void ftm_pair(const std::string& device, const FtmRange& r, const TimedFix& before, const TimedFix& after);
-    void ftm_publish(const hal::MacAddress& bssid);
+    void ftm_publish(ApState& ap);
     std::optional<Fix> ftm_position(const std::string& device, const FtmRange& latest);
     std::vector<ApRangeInput> ftm_inputs(const std::string& device, const FtmDeviceState& st,
                                          std::int64_t t_utc_ns, bool& with_bias) const;
-    std::map<hal::MacAddress, FtmLocator> ftm_locators_;
-    std::map<std::string, FtmDeviceState> ftm_devices_;
-    std::optional<LocalFrame> ftm_frame_;
-    FtmCounters ftm_counters_;
-    // ---- end FTM ----
+
 
     WifiChainConfig config_;
     WifiCounters counters_;
-    std::map<hal::MacAddress, ApRecord> records_;
-    std::map<hal::MacAddress, ApClockSync> syncs_;
-    std::map<hal::MacAddress, ApLocator> locators_;
-    std::map<hal::MacAddress, ApTracker> trackers_;
-    std::map<hal::MacAddress, SharedClockMessage> shared_clock_;  // each AP's data on the shared offset
-    std::map<hal::MacAddress, std::int64_t> pending_solve_;  // bssid → latest observation time
+    FtmCounters ftm_counters_;
+    std::map<hal::MacAddress, ApState> aps_;  // everything known of each AP
     std::map<std::string, DeviceState> devices_;
+    std::optional<LocalFrame> ftm_frame_;     // the frame FTM fixes are published in
     std::vector<StoredAp> pending_loads_;     // waiting for the local frame
     std::uint64_t revision_ = 0;
     std::int64_t last_peer_solve_ns_ = 0;

@@ -1,5 +1,6 @@
-// WifiChain, second half: GNSS fixes as reference positions, peers'
-// observations, the per-AP locators, stored APs, and device positioning.
+// WifiChain, locating APs: this engine's GNSS fixes and peers' observations
+// as reference positions, each AP's locator and tracker, the clock priors of
+// UTC-synced APs, stored APs, and device positioning from located APs.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -44,32 +45,32 @@ ApObservation WifiChain::observation(const std::string& device, const WaitingBea
 }
 
 bool WifiChain::tracking(const hal::MacAddress& bssid) const {
-    const auto it = trackers_.find(bssid);
-    return it != trackers_.end() && !it->second.lost();
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->tracker && !ap->tracker->lost();
 }
 
 // The locator keeps collecting (so a lost track can be re-solved at once);
 // while a track holds, the tracker alone updates the record.
 void WifiChain::locate(const hal::MacAddress& bssid, const ApObservation& obs) {
-    auto& locator = locators_.try_emplace(bssid, config_.locator).first->second;
+    ApState& ap = ap_state(bssid);
+    if (!ap.locator) ap.locator.emplace(config_.locator);
+    ApLocator& locator = *ap.locator;
     const std::uint64_t carries_dropped = locator.counters().clock_carries_dropped;
-    if (locator.add_deferred(obs)) pending_solve_[bssid] = hal::to_ns(obs.t_rx_utc);
+    if (locator.add_deferred(obs)) ap.pending_solve_ns = hal::to_ns(obs.t_rx_utc);
     counters_.clock_carries_dropped += locator.counters().clock_carries_dropped - carries_dropped;
-    ApRecord& rec = records_[bssid];
-    rec.bssid = bssid;
+    ApRecord& rec = ap.record;
     ++rec.observations;
     add_device(rec.devices, obs.device);
     if (!tracking(bssid)) return;
-    ApTracker& tracker = trackers_.at(bssid);
-    const TrackOutcome outcome = tracker.update(obs);
+    const TrackOutcome outcome = ap.tracker->update(obs);
     if (outcome == TrackOutcome::Updated) ++counters_.tracker_updates;
     if (outcome == TrackOutcome::Gated) ++counters_.tracker_gated;
     if (outcome == TrackOutcome::Lost) {
         ++counters_.tracks_lost;
-        trackers_.erase(bssid);
+        ap.tracker.reset();
         return;
     }
-    rec.location = tracker.solution();
+    rec.location = ap.tracker->solution();
     touch(rec);
 }
 
@@ -98,22 +99,20 @@ void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, st
         s.cross_spread_m < config_.lock_min_cross_spread_m) {
         return;
     }
-    trackers_.erase(bssid);
-    trackers_.emplace(bssid, ApTracker(s, t_ns, config_.tracker));
+    ap_state(bssid).tracker.emplace(s, t_ns, config_.tracker);
     ++counters_.locks;
 }
 
 // The AP clock's rate from engine/sync as a prior on waploc's drift b1 = c·rate;
 // with the range unknown the rate also holds the walker's radial speed.
 void WifiChain::apply_drift_prior(const hal::MacAddress& bssid, ApLocator& locator) const {
-    const auto it = syncs_.find(bssid);
-    if (it == syncs_.end()) return;
-    const auto state = it->second.state();
+    const ApState* ap = find_ap(bssid);
+    if (ap == nullptr || !ap->sync) return;
+    const auto state = ap->sync->state();
     if (!state || state->updates_since_start < 2) return;
     const double b1 = state->rate_ppb * 1e-9 * kSpeedOfLightMps;
     double sigma = state->rate_sigma_ppb() * 1e-9 * kSpeedOfLightMps;
-    const auto rec = records_.find(bssid);
-    const bool independent_range = !state->includes_propagation && rec != records_.end() && rec->second.loaded;
+    const bool independent_range = !state->includes_propagation && ap->record.loaded;
     if (!independent_range) sigma = std::hypot(sigma, kWalkingRadialSpeedMps);
     locator.set_drift_prior(b1, sigma);
 }
@@ -132,7 +131,7 @@ bool WifiChain::configured_synced(const hal::MacAddress& bssid) const {
 std::optional<ApRangeInput> WifiChain::held_utc_range(const hal::MacAddress& bssid, const BeaconTiming& timing) {
     const auto& s = config_.synced_aps;
     if (s.correlation_s <= 0.0 || !configured_synced(bssid)) return std::nullopt;
-    ApRecord& rec = records_.at(bssid);
+    ApRecord& rec = aps_.at(bssid).record;
     if (rec.synced_contradicted) return std::nullopt;
     const double rx_minus_tx_ns = static_cast<double>(hal::to_ns(timing.t_rx_utc) - timing.t_tx_ap_ns);
     if (std::abs(rx_minus_tx_ns) > s.max_offset_ns) {
@@ -152,7 +151,7 @@ std::optional<ApRangeInput> WifiChain::held_utc_range(const hal::MacAddress& bss
 // UTC is not synced, whatever the configuration says: it is counted and
 // located as any other AP.
 void WifiChain::apply_clock_priors(const hal::MacAddress& bssid, ApLocator& locator) {
-    ApRecord& rec = records_[bssid];
+    ApRecord& rec = ap_state(bssid).record;
     if (configured_synced(bssid) && !rec.synced_contradicted) {
         const auto anchor = locator.window_anchor_ns();
         const auto& s = config_.synced_aps;
@@ -180,9 +179,8 @@ ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const
     const auto t0 = locator.window_start_ns();
     if (!t0) return base;
     std::vector<SharedClockMessage> others;
-    for (const auto& [other, message] : shared_clock_) {
-        const auto rec = records_.find(other);
-        if (other != bssid && (rec == records_.end() || !rec->second.synced_contradicted)) others.push_back(message);
+    for (const auto& [other, ap] : aps_) {
+        if (ap.shared_clock && other != bssid && !ap.record.synced_contradicted) others.push_back(*ap.shared_clock);
     }
     // Each AP's departure from the reference: the copy's error, and on
     // re-copied clocks its wander since the last copy as well.
@@ -198,22 +196,21 @@ ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const
 // a later window (which took none) leaves its first window's message standing.
 void WifiChain::remember_shared_clock(const hal::MacAddress& bssid, const ApSolution& solution) {
     if (!config_.synced_aps.shared_reference || !solution.set_once_offset_prior) return;
-    if (const auto message = shared_clock_message(solution)) shared_clock_[bssid] = *message;
-    else shared_clock_.erase(bssid);
+    ap_state(bssid).shared_clock = shared_clock_message(solution);
 }
 
 void WifiChain::solve_changed() {
-    for (auto it = pending_solve_.begin(); it != pending_solve_.end();) {
-        if (tracking(it->first)) {
-            it = pending_solve_.erase(it);
-            continue;
-        }
-        ApLocator& locator = locators_.at(it->first);
-        apply_clock_priors(it->first, locator);
+    for (auto& [bssid, ap] : aps_) {
+        if (!ap.pending_solve_ns) continue;
+        const std::int64_t t_ns = *ap.pending_solve_ns;
+        ap.pending_solve_ns.reset();
+        if (tracking(bssid)) continue;
+        ApLocator& locator = *ap.locator;
+        apply_clock_priors(bssid, locator);
         const ApSolution before = locator.solution();
         const ApSolution& after = locator.solve_pending();
-        remember_shared_clock(it->first, after);
-        ApRecord& rec = records_[it->first];
+        remember_shared_clock(bssid, after);
+        ApRecord& rec = ap.record;
         // Singular reference geometry (HDOP +inf), a σ of kilometres, or a
         // mirror image the data cannot rule out is not a location yet: the
         // record keeps its clock and its previous location, as long as the
@@ -224,7 +221,7 @@ void WifiChain::solve_changed() {
             rec.location = after;
             rec.loaded = rec.loaded && after.pseudorange_count == 0;
             touch(rec);
-            maybe_lock(it->first, after, it->second);
+            maybe_lock(bssid, after, t_ns);
         } else if (!rec.loaded && location_contradicted(after, rec.location)) {
             rec.location = ApSolution{};
             ++counters_.locations_withdrawn;
@@ -232,7 +229,6 @@ void WifiChain::solve_changed() {
         } else if (before.valid != after.valid) {
             touch(rec);
         }
-        it = pending_solve_.erase(it);
     }
 }
 
@@ -317,10 +313,11 @@ void WifiChain::apply_loads(const LocalFrame& frame) {
     for (const StoredAp& s : pending_loads_) {
         if (!s.cov_enu_m2.allFinite() || !std::isfinite(s.lat_deg) || !std::isfinite(s.lon_deg)) continue;
         ApPositionPrior prior{frame.to_enu({s.lat_deg, s.lon_deg, s.h_m}), s.cov_enu_m2, false, {}, {}, {}};
-        auto& locator = locators_.try_emplace(s.bssid, config_.locator).first->second;
+        ApState& ap = ap_state(s.bssid);
+        if (!ap.locator) ap.locator.emplace(config_.locator);
+        ApLocator& locator = *ap.locator;
         locator.set_position_prior(prior);
-        ApRecord& rec = records_[s.bssid];
-        rec.bssid = s.bssid;
+        ApRecord& rec = ap.record;
         if (rec.ssid.empty()) rec.ssid = s.ssid;
         if (!rec.location.valid) {
             rec.location = locator.solution();
@@ -370,25 +367,25 @@ std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceStat
 
 std::vector<ApRecord> WifiChain::changed_since(std::uint64_t revision) const {
     std::vector<ApRecord> out;
-    for (const auto& [bssid, r] : records_) {
-        if (r.revision > revision) out.push_back(r);
+    for (const auto& [bssid, ap] : aps_) {
+        if (ap.record.revision > revision) out.push_back(ap.record);
     }
     return out;
 }
 
 const ApLocator* WifiChain::locator(const hal::MacAddress& bssid) const {
-    const auto it = locators_.find(bssid);
-    return it == locators_.end() ? nullptr : &it->second;
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->locator ? &*ap->locator : nullptr;
 }
 
 const ApTracker* WifiChain::tracker(const hal::MacAddress& bssid) const {
-    const auto it = trackers_.find(bssid);
-    return it == trackers_.end() ? nullptr : &it->second;
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->tracker ? &*ap->tracker : nullptr;
 }
 
 const ApClockSync* WifiChain::sync(const hal::MacAddress& bssid) const {
-    const auto it = syncs_.find(bssid);
-    return it == syncs_.end() ? nullptr : &it->second;
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->sync ? &*ap->sync : nullptr;
 }
 
 }  // namespace seampos::engine

@@ -1,4 +1,4 @@
-// WifiChain, FTM part: 802.11mc ranges → per-AP FTM locator at the device's
+// WifiChain, FTM: 802.11mc ranges → per-AP FTM locator at the device's
 // GNSS positions → AP record; FTM ranges to located APs → WiFi fixes.
 // docs/wifi-ftm-engine.md.
 #include <algorithm>
@@ -39,14 +39,13 @@ ApSolution as_ap_solution(const FtmApSolution& s) {
 }  // namespace
 
 const FtmLocator* WifiChain::ftm_locator(const hal::MacAddress& bssid) const {
-    const auto it = ftm_locators_.find(bssid);
-    return it == ftm_locators_.end() ? nullptr : &it->second;
+    const ApState* ap = find_ap(bssid);
+    return ap != nullptr && ap->ftm_locator ? &*ap->ftm_locator : nullptr;
 }
 
 WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping) {
     ++counters_.ranges;
-    ApRecord& rec = records_[range.bssid];
-    rec.bssid = range.bssid;
+    ApRecord& rec = ap_state(range.bssid).record;
     WifiOutput out;
     if (!config_.enabled || !config_.ftm.enabled) return out;
     const WifiFtmConfig& fc = config_.ftm;
@@ -62,7 +61,8 @@ WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<
     const FtmRange r{range.bssid, range.t, hal::to_ns(t_utc), range.range_m,
                      std::max(range.range_var_m2, kMinRangeVarM2)};
     rec.last_heard_utc = t_utc;
-    FtmDeviceState& st = ftm_devices_[range.device];
+    FtmDeviceState& st = devices_[range.device].ftm;
+    st.heard = true;
     if (st.waiting.size() >= kMaxWaitingRanges) {
         st.waiting.pop_front();
         ++ftm_counters_.unpaired;
@@ -88,9 +88,10 @@ void WifiChain::ftm_pair(const std::string& device, const FtmRange& r, const Tim
     const TimedFix& ref = alpha < 0.5 ? before : after;
     FtmObservation obs{device,   r.t_utc_ns,     r.range_m,     r.var_m2,
                        ref.enu_m, ref.cov_enu_m2, ref.t_utc_ns, at - ref.enu_m};
-    auto& loc = ftm_locators_.try_emplace(r.bssid, config_.ftm.locator).first->second;
-    loc.add(obs);
-    ApRecord& rec = records_[r.bssid];
+    ApState& ap = ap_state(r.bssid);
+    if (!ap.ftm_locator) ap.ftm_locator.emplace(config_.ftm.locator);
+    ap.ftm_locator->add(obs);
+    ApRecord& rec = ap.record;
     ++rec.observations;
     if (std::find(rec.devices.begin(), rec.devices.end(), device) == rec.devices.end()) {
         rec.devices.insert(std::lower_bound(rec.devices.begin(), rec.devices.end(), device), device);
@@ -103,9 +104,9 @@ void WifiChain::ftm_on_gnss_fix(const std::string& device, const LocalFrame& fra
     if (!config_.enabled || !config_.ftm.enabled) return;
     if (!ftm_frame_) ftm_frame_ = frame;
     const auto dit = devices_.find(device);
-    auto sit = ftm_devices_.find(device);
-    if (dit == devices_.end() || dit->second.fixes.empty() || sit == ftm_devices_.end()) return;
+    if (dit == devices_.end() || dit->second.fixes.empty() || !dit->second.ftm.heard) return;
     const auto& fixes = dit->second.fixes;
+    FtmDeviceState& st = dit->second.ftm;
     const TimedFix& now = fixes.back();
     const TimedFix* before = fixes.size() >= 2 ? &fixes.front() : nullptr;
     const bool good = before != nullptr && horizontal_sigma_m(now.cov_enu_m2) <= config_.max_reference_sigma_m &&
@@ -113,7 +114,7 @@ void WifiChain::ftm_on_gnss_fix(const std::string& device, const LocalFrame& fra
                       hal::seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s;
     std::set<hal::MacAddress> changed;
     std::deque<FtmRange> later;
-    for (const FtmRange& r : sit->second.waiting) {
+    for (const FtmRange& r : st.waiting) {
         if (r.t_utc_ns >= now.t_utc_ns) {
             later.push_back(r);
         } else if (good && r.t_utc_ns >= before->t_utc_ns) {
@@ -123,31 +124,34 @@ void WifiChain::ftm_on_gnss_fix(const std::string& device, const LocalFrame& fra
             ++ftm_counters_.unpaired;  // kept in `recent`: positioning only
         }
     }
-    sit->second.waiting = std::move(later);
+    st.waiting = std::move(later);
     for (const auto& bssid : changed) {
-        const FtmApSolution& s = ftm_locators_.at(bssid).solve_pending();
+        ApState& ap = aps_.at(bssid);
+        const FtmApSolution& s = ap.ftm_locator->solve_pending();
         if (!s.valid) continue;
-        ApRecord& rec = records_[bssid];
+        ApRecord& rec = ap.record;
         if (!rec.ftm || rec.ftm->cost != s.cost || rec.ftm->range_count != s.range_count) {
             rec.ftm = s;
             ftm_counters_.outliers += s.outlier_count;
             touch(rec);
         }
     }
-    for (const auto& [bssid, loc] : ftm_locators_) ftm_publish(bssid);
+    for (auto& [bssid, ap] : aps_) {
+        if (ap.ftm_locator) ftm_publish(ap);
+    }
 }
 
 // Which estimate the record's location holds: the FTM position when it is
 // located and the beacon-TOA one is absent or worse by horizontal σ.
-void WifiChain::ftm_publish(const hal::MacAddress& bssid) {
-    ApRecord& rec = records_[bssid];
+void WifiChain::ftm_publish(ApState& ap) {
+    ApRecord& rec = ap.record;
     // The TOA path (solve_changed, the tracker) writes `location` without
     // knowing of FTM: a location with pseudoranges, or a stored one, is not ours.
     if (rec.location_source == ApLocationSource::Ftm && (rec.location.pseudorange_count > 0 || rec.loaded)) {
         rec.location_source = ApLocationSource::BeaconToa;
     }
     const double inf = std::numeric_limits<double>::infinity();
-    const ApLocator* toa = locator(bssid);
+    const ApLocator* toa = ap.locator ? &*ap.locator : nullptr;
     const bool toa_ok = toa != nullptr && toa->solution().pseudorange_count > 0 &&
                         counts_as_located(toa->solution(), config_);
     double toa_sigma = toa_ok ? horizontal_sigma_m(toa->solution().cov_enu_m2) : inf;
@@ -191,7 +195,7 @@ std::vector<ApRangeInput> WifiChain::ftm_inputs(const std::string& device, const
             complete = false;
             continue;
         }
-        const ApRecord& rec = records_.at(r.bssid);
+        const ApRecord& rec = aps_.at(r.bssid).record;
         ApRangeInput in{rec.location.ap_enu_m, rec.location.cov_enu_m2, r.range_m, std::sqrt(r.var_m2)};
         raw.push_back(in);
         const auto bias = rec.ftm ? rec.ftm->bias_of(device) : std::nullopt;
@@ -218,7 +222,7 @@ std::optional<Fix> WifiChain::ftm_position(const std::string& device, const FtmR
         return std::nullopt;
     }
     bool with_bias = false;
-    const auto inputs = ftm_inputs(device, ftm_devices_.at(device), t, with_bias);
+    const auto inputs = ftm_inputs(device, dev.ftm, t, with_bias);
     if (inputs.size() < config_.ftm.min_position_aps + (with_bias ? 1 : 0)) return std::nullopt;
     ++ftm_counters_.position_attempts;
     WifiPositionConfig pc = config_.position;
