@@ -37,16 +37,6 @@ std::int64_t read_clock_ns(clockid_t clock) {
 hal::MonoTime monotonic_now() { return hal::mono_from_ns(read_clock_ns(CLOCK_MONOTONIC)); }
 hal::UtcTime realtime_now() { return hal::utc_from_ns(read_clock_ns(CLOCK_REALTIME)); }
 
-UniqueFd& UniqueFd::operator=(UniqueFd&& o) noexcept {
-    if (this != &o) reset(o.release());
-    return *this;
-}
-
-void UniqueFd::reset(int fd) {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = fd;
-}
-
 EventLoop::EventLoop() : epoll_(epoll_create1(EPOLL_CLOEXEC)) {
     if (!epoll_) throw_errno("epoll_create1");
 }

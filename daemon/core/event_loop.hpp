@@ -11,6 +11,7 @@
 #include <optional>
 #include <unordered_map>
 
+#include "drivers/common/unique_fd.hpp"
 #include "hal/time.hpp"
 
 namespace seampos::daemon {
@@ -20,28 +21,8 @@ hal::MonoTime monotonic_now();
 // CLOCK_REALTIME as UTC (for DEVICE.activated and POLL.time).
 hal::UtcTime realtime_now();
 
-// Owns a file descriptor; closes it on destruction.
-class UniqueFd {
-public:
-    UniqueFd() = default;
-    explicit UniqueFd(int fd) : fd_(fd) {}
-    UniqueFd(UniqueFd&& o) noexcept : fd_(o.release()) {}
-    UniqueFd& operator=(UniqueFd&& o) noexcept;
-    UniqueFd(const UniqueFd&) = delete;
-    UniqueFd& operator=(const UniqueFd&) = delete;
-    ~UniqueFd() { reset(); }
-    int get() const { return fd_; }
-    int release() {
-        const int fd = fd_;
-        fd_ = -1;
-        return fd;
-    }
-    void reset(int fd = -1);
-    explicit operator bool() const { return fd_ >= 0; }
-
-private:
-    int fd_ = -1;
-};
+// The drivers' fd owner (drivers/common/unique_fd.hpp), under the name daemon code uses.
+using drivers::UniqueFd;
 
 class EventLoop {
 public:

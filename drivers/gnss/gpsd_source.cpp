@@ -19,37 +19,30 @@ constexpr std::string_view kNmeaStream = "gnss.nmea";
 }  // namespace
 
 GpsdSource::GpsdSource(GpsdOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
-    : options_(std::move(options)),
-      sink_(sink),
+    : ReopeningSource(options.backoff, sink),
+      options_(std::move(options)),
       tap_(tap),
-      data_(std::make_unique<gps_data_t>()),
-      reconnect_(options_.backoff) {
+      data_(std::make_unique<gps_data_t>()) {
     if (options_.host.empty()) throw std::invalid_argument("gpsd: the host is empty");
 }
 
-GpsdSource::~GpsdSource() { disconnect(); }
+GpsdSource::~GpsdSource() { close_device(); }
 
 std::string GpsdSource::name() const { return "gpsd:" + options_.device; }
 
 int GpsdSource::fd() const { return connected_ ? data_->gps_fd : -1; }
 
-void GpsdSource::disconnect() {
+void GpsdSource::close_device() {
     if (connected_) ::gps_close(data_.get());
     connected_ = false;
     more_lines_ = false;
 }
 
-void GpsdSource::fail_connect(hal::MonoTime now, const std::string& why) {
-    if (reconnect_.on_failure(now)) {
-        sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
-    }
-}
-
-void GpsdSource::try_connect(hal::MonoTime now) {
+ReopeningSource::OpenResult GpsdSource::open_device(hal::MonoTime) {
     *data_ = gps_data_t{};
     // gps_open connects synchronously; on loopback (the usual gpsd) that is immediate.
     if (::gps_open(options_.host.c_str(), options_.port.c_str(), data_.get()) != 0) {
-        return fail_connect(now, "gpsd " + where() + ": " + ::gps_errstr(errno));
+        return OpenResult::failed("gpsd " + where() + ": " + ::gps_errstr(errno));
     }
     connected_ = true;
     unsigned flags = WATCH_ENABLE | WATCH_JSON;
@@ -57,20 +50,11 @@ void GpsdSource::try_connect(hal::MonoTime now) {
     const int fl = ::fcntl(data_->gps_fd, F_GETFL);
     if (::gps_stream(data_.get(), flags, nullptr) != 0 || fl < 0 ||
         ::fcntl(data_->gps_fd, F_SETFL, fl | O_NONBLOCK) != 0) {
-        const std::string why = std::strerror(errno);
-        disconnect();
-        return fail_connect(now, "gpsd " + where() + ": watch request failed: " + why);
+        return OpenResult::failed("gpsd " + where() + ": watch request failed: " + std::strerror(errno));
     }
     last_gst_.reset();
     last_gst_time_.reset();
-    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), "gpsd " + where()});
-}
-
-void GpsdSource::lose(hal::MonoTime now, const std::string& why) {
-    disconnect();
-    reconnect_.on_lost(now);
-    sink_.on_measurement(
-        hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, "gpsd " + where() + ": " + why});
+    return OpenResult::ok("gpsd " + where());
 }
 
 void GpsdSource::on_readable(hal::MonoTime now) {
@@ -84,7 +68,7 @@ void GpsdSource::on_readable(hal::MonoTime now) {
         }
         // 0: no complete line buffered. -1 with EAGAIN: the same, from an older libgps.
         if (n == 0 || errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return;
-        return lose(now, errno != 0 ? std::strerror(errno) : "connection closed by gpsd");
+        return lose(now, "gpsd " + where() + ": " + (errno != 0 ? std::strerror(errno) : "connection closed by gpsd"));
     }
     more_lines_ = connected_;
 }
@@ -97,7 +81,7 @@ void GpsdSource::handle_line(hal::MonoTime now, std::string_view line) {
         case GpsdClass::Sky:
             if (auto sky = decode_sky(*data_, options_.device, now)) {
                 ++skies_;
-                sink_.on_measurement(std::move(*sky));
+                sink().on_measurement(std::move(*sky));
             } else {
                 ++dropped_;
             }
@@ -132,27 +116,22 @@ void GpsdSource::handle_tpv(hal::MonoTime now) {
         return;
     }
     ++fixes_;
-    sink_.on_measurement(std::move(*fix));
+    sink().on_measurement(std::move(*fix));
 }
 
-std::optional<hal::MonoTime> GpsdSource::wake_at() const {
-    if (!connected_) return reconnect_.retry_at();
+std::optional<hal::MonoTime> GpsdSource::open_wake_at() const {
     if (more_lines_) return hal::MonoTime{};  // at once
     return std::nullopt;
 }
 
-void GpsdSource::on_wake(hal::MonoTime now) {
-    if (connected_) {
-        if (more_lines_) on_readable(now);
-        return;
-    }
-    if (reconnect_.retry_due(now)) try_connect(now);
+void GpsdSource::on_open_wake(hal::MonoTime now) {
+    if (more_lines_) on_readable(now);
 }
 
 hal::Counters GpsdSource::counters() const {
-    return {{"connects", reconnect_.successes()},
-            {"connect_failures", reconnect_.failures()},
-            {"losses", reconnect_.losses()},
+    return {{"connects", reconnect().successes()},
+            {"connect_failures", reconnect().failures()},
+            {"losses", reconnect().losses()},
             {"lines", lines_},
             {"fixes", fixes_},       {"skies", skies_},
             {"gsts", gsts_},         {"nmea_lines", nmea_lines_},

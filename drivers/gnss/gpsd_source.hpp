@@ -17,6 +17,7 @@
 
 #include "drivers/gnss/gpsd_decode.hpp"
 #include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -32,7 +33,7 @@ struct GpsdOptions {
     GpsdDecodeOptions decode;
 };
 
-class GpsdSource final : public hal::Source {
+class GpsdSource final : public ReopeningSource {
 public:
     // Does no I/O: the first on_wake() (due at once) connects.
     GpsdSource(GpsdOptions options, hal::MeasurementSink& sink, hal::RawTap* tap);
@@ -43,26 +44,24 @@ public:
     std::string name() const override;
     int fd() const override;
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override;
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
+    bool is_open() const override { return connected_; }
 
 private:
-    void try_connect(hal::MonoTime now);
-    void fail_connect(hal::MonoTime now, const std::string& why);
-    void lose(hal::MonoTime now, const std::string& why);
-    void disconnect();
+    // Connects and asks for the JSON watch.
+    OpenResult open_device(hal::MonoTime now) override;
+    void close_device() override;
+    std::optional<hal::MonoTime> open_wake_at() const override;
+    void on_open_wake(hal::MonoTime now) override;
     void handle_line(hal::MonoTime now, std::string_view line);
     void handle_tpv(hal::MonoTime now);
     std::string where() const { return options_.host + ":" + options_.port; }
 
     GpsdOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
     std::unique_ptr<gps_data_t> data_;  // large (skyview, AIS union): kept off the stack
     bool connected_ = false;
     bool more_lines_ = false;  // the per-call line budget ran out; continue at once
-    Reconnect reconnect_;
     std::optional<hal::GnssErrorStats> last_gst_;
     std::optional<hal::UtcTime> last_gst_time_;
     std::array<char, 8192> line_{};

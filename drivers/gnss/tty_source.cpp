@@ -55,11 +55,10 @@ std::span<const int> supported_bauds() { return kBaudValues; }
 bool is_supported_baud(int baud) { return speed_for(baud).has_value(); }
 
 TtySource::TtySource(TtyOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
-    : options_(std::move(options)),
-      sink_(sink),
+    : ReopeningSource(options.backoff, sink),
+      options_(std::move(options)),
       tap_(tap),
-      decoder_(options_.device, sink, options_.nmea),
-      reconnect_(options_.backoff) {
+      decoder_(options_.device, sink, options_.nmea) {
     if (options_.path.empty()) throw std::invalid_argument("nmea-tty: the device path is empty");
     if (!is_supported_baud(options_.baud)) {
         throw std::invalid_argument("nmea-tty: unsupported baud rate " + std::to_string(options_.baud) +
@@ -67,72 +66,52 @@ TtySource::TtySource(TtyOptions options, hal::MeasurementSink& sink, hal::RawTap
     }
 }
 
-TtySource::~TtySource() { close_fd(); }
+TtySource::~TtySource() { close_device(); }
 
 std::string TtySource::name() const { return "nmea-tty:" + options_.device; }
 
-void TtySource::close_fd() {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
-}
-
-void TtySource::fail_open(hal::MonoTime now, const std::string& why) {
-    if (reconnect_.on_failure(now)) {
-        sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
+ReopeningSource::OpenResult TtySource::open_device(hal::MonoTime) {
+    UniqueFd fd(::open(options_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+    if (!fd) return OpenResult::failed(options_.path + ": " + std::strerror(errno));
+    if (std::string err = configure(fd.get(), *speed_for(options_.baud)); !err.empty()) {
+        return OpenResult::failed(options_.path + ": " + err);
     }
+    fd_ = std::move(fd);
+    return OpenResult::ok(options_.path);
 }
 
-void TtySource::try_open(hal::MonoTime now) {
-    const int fd = ::open(options_.path.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) return fail_open(now, options_.path + ": " + std::strerror(errno));
-    if (std::string err = configure(fd, *speed_for(options_.baud)); !err.empty()) {
-        ::close(fd);
-        return fail_open(now, options_.path + ": " + err);
-    }
-    fd_ = fd;
-    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), options_.path});
-}
-
-void TtySource::lose(hal::MonoTime now, const std::string& why) {
-    close_fd();
+void TtySource::hang_up(hal::MonoTime now, const std::string& why) {
     decoder_.reset_framing();
     decoder_.flush(now);
     last_rx_.reset();
-    reconnect_.on_lost(now);
-    sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost,
-                                          options_.path + ": " + why});
+    lose(now, options_.path + ": " + why);
 }
 
 void TtySource::on_readable(hal::MonoTime now) {
-    if (fd_ < 0) return;
+    if (!fd_) return;
     std::array<char, 4096> buf{};
     // Bounded so one chatty device cannot starve the loop; level-triggered polling resumes it.
     for (int i = 0; i < 16; ++i) {
-        const ssize_t n = ::read(fd_, buf.data(), buf.size());
+        const ssize_t n = ::read(fd_.get(), buf.data(), buf.size());
         if (n > 0) {
             bytes_ += static_cast<std::uint64_t>(n);
             last_rx_ = now;
             decoder_.push_bytes(std::span<const char>(buf.data(), static_cast<std::size_t>(n)), now, tap_);
             continue;
         }
-        if (n == 0) return lose(now, "end of file (hang-up)");
+        if (n == 0) return hang_up(now, "end of file (hang-up)");
         if (errno == EINTR) continue;
         if (errno == EAGAIN || errno == EWOULDBLOCK) return;
-        return lose(now, std::strerror(errno));
+        return hang_up(now, std::strerror(errno));
     }
 }
 
-std::optional<hal::MonoTime> TtySource::wake_at() const {
-    if (fd_ < 0) return reconnect_.retry_at();
+std::optional<hal::MonoTime> TtySource::open_wake_at() const {
     if (last_rx_) return *last_rx_ + kTtySilenceFlush;
     return std::nullopt;
 }
 
-void TtySource::on_wake(hal::MonoTime now) {
-    if (fd_ < 0) {
-        if (reconnect_.retry_due(now)) try_open(now);
-        return;
-    }
+void TtySource::on_open_wake(hal::MonoTime now) {
     if (last_rx_ && now - *last_rx_ >= kTtySilenceFlush) {
         ++silence_flushes_;
         decoder_.flush(now);
@@ -141,9 +120,9 @@ void TtySource::on_wake(hal::MonoTime now) {
 }
 
 hal::Counters TtySource::counters() const {
-    hal::Counters out{{"opens", reconnect_.successes()},
-                      {"open_failures", reconnect_.failures()},
-                      {"losses", reconnect_.losses()},
+    hal::Counters out{{"opens", reconnect().successes()},
+                      {"open_failures", reconnect().failures()},
+                      {"losses", reconnect().losses()},
                       {"bytes", bytes_},
                       {"silence_flushes", silence_flushes_}};
     for (auto& c : decoder_.counter_list()) out.push_back(std::move(c));

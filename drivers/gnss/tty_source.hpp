@@ -13,7 +13,8 @@
 #include <string_view>
 
 #include "drivers/gnss/nmea_stream.hpp"
-#include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
+#include "drivers/common/unique_fd.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -36,7 +37,7 @@ inline constexpr hal::Duration kTtySilenceFlush = 1500ms;
 std::span<const int> supported_bauds();
 bool is_supported_baud(int baud);
 
-class TtySource final : public hal::Source {
+class TtySource final : public ReopeningSource {
 public:
     // Does no I/O: the first on_wake() (wake_at() is due at once) opens the device.
     // Throws std::invalid_argument for an unsupported baud rate or an empty path.
@@ -46,24 +47,23 @@ public:
     TtySource& operator=(const TtySource&) = delete;
 
     std::string name() const override;
-    int fd() const override { return fd_; }
+    int fd() const override { return fd_.get(); }
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override;
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
+    bool is_open() const override { return static_cast<bool>(fd_); }
 
 private:
-    void try_open(hal::MonoTime now);
-    void fail_open(hal::MonoTime now, const std::string& why);
-    void lose(hal::MonoTime now, const std::string& why);
-    void close_fd();
+    OpenResult open_device(hal::MonoTime now) override;
+    void close_device() override { fd_.reset(); }
+    std::optional<hal::MonoTime> open_wake_at() const override;
+    void on_open_wake(hal::MonoTime now) override;
+    // The line hung up or failed: the epoch being assembled is flushed first.
+    void hang_up(hal::MonoTime now, const std::string& why);
 
     TtyOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
     NmeaStreamDecoder decoder_;
-    int fd_ = -1;
-    Reconnect reconnect_;
+    UniqueFd fd_;
     std::optional<hal::MonoTime> last_rx_;  // bytes since the last flush, at this time
     std::uint64_t bytes_ = 0;
     std::uint64_t silence_flushes_ = 0;

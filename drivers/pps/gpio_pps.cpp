@@ -17,14 +17,6 @@ namespace {
 constexpr const char* kConsumer = "seamposd";
 constexpr unsigned kEventsPerRead = 16;
 
-ClockSample sample_clocks_now() {
-    timespec a{}, r{}, b{};
-    ::clock_gettime(CLOCK_MONOTONIC, &a);
-    ::clock_gettime(CLOCK_REALTIME, &r);
-    ::clock_gettime(CLOCK_MONOTONIC, &b);
-    return {timespec_to_ns(a).value_or(0), timespec_to_ns(r).value_or(0), timespec_to_ns(b).value_or(0)};
-}
-
 }  // namespace
 
 std::optional<std::int64_t> event_time_to_mono(std::int64_t t_event_ns, const ClockSample& clocks) {
@@ -36,11 +28,11 @@ std::optional<std::int64_t> event_time_to_mono(std::int64_t t_event_ns, const Cl
 }
 
 GpioPpsSource::GpioPpsSource(GpioPpsOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
-    : options_(std::move(options)), sink_(sink), tap_(tap), reconnect_(options_.backoff) {
+    : ReopeningSource(options.backoff, sink), options_(std::move(options)), tap_(tap) {
     if (options_.chip.empty()) throw std::invalid_argument("pps-gpio: the chip is empty");
 }
 
-GpioPpsSource::~GpioPpsSource() { release(); }
+GpioPpsSource::~GpioPpsSource() { close_device(); }
 
 std::string GpioPpsSource::name() const { return "pps-gpio:" + options_.device; }
 
@@ -48,7 +40,7 @@ std::string GpioPpsSource::where() const {
     return "gpio " + options_.chip + " line " + std::to_string(options_.line);
 }
 
-void GpioPpsSource::release() {
+void GpioPpsSource::close_device() {
     if (line_ != nullptr) ::gpiod_line_release(line_);
     if (chip_ != nullptr) ::gpiod_chip_close(chip_);  // also frees the line object
     line_ = nullptr;
@@ -56,34 +48,18 @@ void GpioPpsSource::release() {
     event_fd_ = -1;
 }
 
-void GpioPpsSource::fail_open(hal::MonoTime now, const std::string& why) {
-    release();
-    if (reconnect_.on_failure(now)) {
-        sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
-    }
-}
-
-void GpioPpsSource::try_open(hal::MonoTime now) {
+ReopeningSource::OpenResult GpioPpsSource::open_device(hal::MonoTime) {
     chip_ = ::gpiod_chip_open_lookup(options_.chip.c_str());
-    if (chip_ == nullptr) {
-        return fail_open(now, where() + ": cannot open chip: " + std::strerror(errno));
-    }
+    if (chip_ == nullptr) return OpenResult::failed(where() + ": cannot open chip: " + std::strerror(errno));
     line_ = ::gpiod_chip_get_line(chip_, options_.line);
-    if (line_ == nullptr) return fail_open(now, where() + ": no such line: " + std::strerror(errno));
+    if (line_ == nullptr) return OpenResult::failed(where() + ": no such line: " + std::strerror(errno));
     if (::gpiod_line_request_rising_edge_events(line_, kConsumer) != 0) {
-        return fail_open(now, where() + ": cannot request rising-edge events: " + std::strerror(errno));
+        return OpenResult::failed(where() + ": cannot request rising-edge events: " + std::strerror(errno));
     }
     event_fd_ = ::gpiod_line_event_get_fd(line_);
-    if (event_fd_ < 0) return fail_open(now, where() + ": no event fd: " + std::strerror(errno));
+    if (event_fd_ < 0) return OpenResult::failed(where() + ": no event fd: " + std::strerror(errno));
     sequence_ = 0;
-    sink_.on_measurement(hal::SourceEvent{name(), now, reconnect_.on_success(), where()});
-}
-
-void GpioPpsSource::lose(hal::MonoTime now, const std::string& why) {
-    release();
-    reconnect_.on_lost(now);
-    sink_.on_measurement(
-        hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, where() + ": " + why});
+    return OpenResult::ok(where());
 }
 
 void GpioPpsSource::on_readable(hal::MonoTime now) {
@@ -92,9 +68,9 @@ void GpioPpsSource::on_readable(hal::MonoTime now) {
     const int n = ::gpiod_line_event_read_fd_multiple(event_fd_, events.data(), kEventsPerRead);
     if (n < 0) {
         if (errno == EAGAIN || errno == EINTR) return;
-        return lose(now, std::string("event read: ") + std::strerror(errno));
+        return lose(now, where() + ": event read: " + std::strerror(errno));
     }
-    const ClockSample clocks = sample_clocks_now();
+    const ClockSample clocks = sample_clock_pair();
     for (int i = 0; i < n; ++i) {
         const auto& ev = events[static_cast<std::size_t>(i)];
         if (ev.event_type != GPIOD_LINE_EVENT_RISING_EDGE) continue;
@@ -108,18 +84,14 @@ void GpioPpsSource::on_readable(hal::MonoTime now) {
         hal::PpsEdge edge{options_.device, hal::mono_from_ns(*t_mono), ++sequence_};
         ++edges_;
         if (tap_ != nullptr) tap_->on_raw(options_.device, kPpsCsvStream, now, format_pps_row(edge));
-        sink_.on_measurement(std::move(edge));
+        sink().on_measurement(std::move(edge));
     }
 }
 
-void GpioPpsSource::on_wake(hal::MonoTime now) {
-    if (event_fd_ < 0 && reconnect_.retry_due(now)) try_open(now);
-}
-
 hal::Counters GpioPpsSource::counters() const {
-    return {{"opens", reconnect_.successes()},
-            {"open_failures", reconnect_.failures()},
-            {"losses", reconnect_.losses()},
+    return {{"opens", reconnect().successes()},
+            {"open_failures", reconnect().failures()},
+            {"losses", reconnect().losses()},
             {"edges", edges_},
             {"realtime_stamps", realtime_stamps_}, {"stale_edges", stale_edges_}};
 }

@@ -20,6 +20,7 @@
 
 #include "drivers/pps/kernel_pps.hpp"
 #include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -40,7 +41,7 @@ struct GpioPpsOptions {
     BackoffOptions backoff;
 };
 
-class GpioPpsSource final : public hal::Source {
+class GpioPpsSource final : public ReopeningSource {
 public:
     // Does no I/O: the first on_wake() (due at once) requests the line.
     GpioPpsSource(GpioPpsOptions options, hal::MeasurementSink& sink, hal::RawTap* tap);
@@ -51,24 +52,20 @@ public:
     std::string name() const override;
     int fd() const override { return event_fd_; }
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override { return reconnect_.retry_at(); }
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
+    bool is_open() const override { return event_fd_ >= 0; }
 
 private:
-    void try_open(hal::MonoTime now);
-    void fail_open(hal::MonoTime now, const std::string& why);
-    void lose(hal::MonoTime now, const std::string& why);
-    void release();
+    OpenResult open_device(hal::MonoTime now) override;
+    // Releases the line and closes the chip (libgpiod owns the event fd).
+    void close_device() override;
     std::string where() const;
 
     GpioPpsOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
     gpiod_chip* chip_ = nullptr;
     gpiod_line* line_ = nullptr;
     int event_fd_ = -1;
-    Reconnect reconnect_;
     std::uint64_t sequence_ = 0;
     std::uint64_t edges_ = 0;
     std::uint64_t realtime_stamps_ = 0;  // events stamped on CLOCK_REALTIME (kernel < 5.7)

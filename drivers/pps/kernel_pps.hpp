@@ -1,10 +1,8 @@
 // Kernel PPS (RFC 2783, /dev/ppsN, through <sys/timepps.h> from pps-tools).
 //
 // Clock domains: the kernel stamps PPS edges with CLOCK_REALTIME. The engine is
-// monotonic-only, so each edge is mapped to CLOCK_MONOTONIC with the offset
-// between the two clocks, sampled right after the fetch as a (mono, real, mono)
-// triple; the tightest of a few triples bounds the sampling error to its
-// mono spread (well under a microsecond here). A step of CLOCK_REALTIME between
+// monotonic-only, so each edge is mapped to CLOCK_MONOTONIC with the clock-pair
+// sample taken right after the fetch (drivers/common/clock_pair.hpp). A step of CLOCK_REALTIME between
 // the edge and the sample would misplace the edge, so an edge that maps outside
 // [now - kPpsMaxEdgeAge, now] is dropped and counted, never emitted.
 //
@@ -15,17 +13,17 @@
 // poll latency irrelevant to the edge's time.
 #pragma once
 
-#include <time.h>
-
 #include <array>
 #include <chrono>
 #include <cstdint>
 #include <optional>
-#include <span>
 #include <string>
 #include <string_view>
 
+#include "drivers/common/clock_pair.hpp"
 #include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
+#include "drivers/common/unique_fd.hpp"
 #include "drivers/registry.hpp"
 #include "hal/source.hpp"
 
@@ -35,30 +33,14 @@ using namespace std::chrono_literals;
 
 // ---- pure parts (unit-tested without hardware) ----
 
-// A timespec as ns; nothing for tv_nsec outside [0, 1e9) or a seconds value that overflows.
-std::optional<std::int64_t> timespec_to_ns(const timespec& ts);
-
-// CLOCK_MONOTONIC read just before and just after a CLOCK_REALTIME reading.
-struct ClockSample {
-    std::int64_t mono_before_ns = 0;
-    std::int64_t realtime_ns = 0;
-    std::int64_t mono_after_ns = 0;
-    std::int64_t spread_ns() const { return mono_after_ns - mono_before_ns; }
-};
-
-// The sample with the smallest spread (the best bound on the offset); samples
-// with a negative spread are impossible and skipped. Nothing if none is usable.
-std::optional<ClockSample> tightest_sample(std::span<const ClockSample> samples);
-
-// Reads the clocks now: the tightest of three (mono, real, mono) triples. Shared by
-// every source that maps a CLOCK_REALTIME kernel stamp onto CLOCK_MONOTONIC.
-ClockSample sample_clock_pair();
-
-// realtime - monotonic at the sample (the realtime reading sits mid-way between the two).
-std::int64_t realtime_minus_mono_ns(const ClockSample& s);
-
-// A CLOCK_REALTIME instant on CLOCK_MONOTONIC through the sampled offset.
-std::int64_t realtime_to_mono_ns(std::int64_t t_realtime_ns, const ClockSample& s);
+// The clock-pair sampling lives in drivers/common (the WiFi monitor source uses
+// it too); these names keep it reachable as part of the PPS driver's pure parts.
+using drivers::ClockSample;
+using drivers::realtime_minus_mono_ns;
+using drivers::realtime_to_mono_ns;
+using drivers::sample_clock_pair;
+using drivers::tightest_sample;
+using drivers::timespec_to_ns;
 
 // Edges older than this at the time they are read are stale (an edge held by
 // the kernel from before we opened the device, or a realtime step).
@@ -94,7 +76,7 @@ struct KernelPpsOptions {
     BackoffOptions backoff;
 };
 
-class KernelPpsSource final : public hal::Source {
+class KernelPpsSource final : public ReopeningSource {
 public:
     // Does no I/O: the first on_wake() (due at once) opens the device.
     KernelPpsSource(KernelPpsOptions options, hal::MeasurementSink& sink, hal::RawTap* tap);
@@ -105,24 +87,21 @@ public:
     std::string name() const override;
     int fd() const override { return -1; }  // timer-driven, see above
     void on_readable(hal::MonoTime) override {}
-    std::optional<hal::MonoTime> wake_at() const override;
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
+    bool is_open() const override { return handle_ >= 0; }
 
 private:
-    void try_open(hal::MonoTime now);
-    void fail_open(hal::MonoTime now, const std::string& why);
-    void lose(hal::MonoTime now, const std::string& why);
-    void close_device();
+    OpenResult open_device(hal::MonoTime now) override;
+    void close_device() override;
+    std::optional<hal::MonoTime> open_wake_at() const override { return next_poll_at_; }
+    void on_open_wake(hal::MonoTime now) override;
     void poll_once(hal::MonoTime now);
     void emit(std::int64_t t_mono_ns, std::uint64_t sequence, hal::MonoTime now);
 
     KernelPpsOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
-    int fd_ = -1;
-    int handle_ = -1;  // pps_handle_t (an int on Linux)
-    Reconnect reconnect_;  // while the device is closed
+    UniqueFd fd_;
+    int handle_ = -1;  // pps_handle_t (an int on Linux): the same fd, once time_pps_create took it
     hal::MonoTime next_poll_at_{};  // while it is open
     SequenceTracker sequence_;
     std::uint64_t edges_ = 0;

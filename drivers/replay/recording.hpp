@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "drivers/common/unique_fd.hpp"
 #include "hal/measurement.hpp"
 #include "hal/source.hpp"
 #include "hal/time.hpp"
@@ -186,7 +187,7 @@ public:
 
 private:
     struct OpenFile {
-        int fd = -1;
+        UniqueFd fd;
         std::string buffer;
     };
     OpenFile& file_for(const std::string& device, std::string_view stream);

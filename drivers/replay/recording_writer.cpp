@@ -95,9 +95,7 @@ RecordingWriter::~RecordingWriter() {
         flush();
     } catch (...) {  // a destructor must not throw; flush() already logged the cause
     }
-    for (auto& [key, file] : files_) {
-        if (file.fd >= 0) ::close(file.fd);
-    }
+    // The fds close with files_, after the flush above.
 }
 
 void RecordingWriter::save_manifest() {
@@ -144,10 +142,10 @@ RecordingWriter::OpenFile& RecordingWriter::file_for(const std::string& device,
     fs::create_directories(folder, ec);
     if (ec) throw RecordingError(folder.string() + ": cannot create folder: " + ec.message());
     const fs::path path = folder / std::string(stream);
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (fd < 0) throw RecordingError(path.string() + ": cannot open: " + std::strerror(errno));
+    UniqueFd fd(::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
+    if (!fd) throw RecordingError(path.string() + ": cannot open: " + std::strerror(errno));
     OpenFile& file = files_[key];
-    file.fd = fd;
+    file.fd = std::move(fd);
     if (stream == kPpsFile) {
         file.buffer.append(kPpsHeader);
         file.buffer += '\n';
@@ -156,9 +154,8 @@ RecordingWriter::OpenFile& RecordingWriter::file_for(const std::string& device,
         file.buffer = pcap_file_header(*linktype);
         if (!flush_file(file)) {
             // Records after a missing header would make the whole file unreadable: start over next time.
-            (void)::ftruncate(fd, 0);
-            ::close(fd);
-            files_.erase(key);
+            (void)::ftruncate(file.fd.get(), 0);
+            files_.erase(key);  // closes the fd
             throw RecordingError(path.string() + ": cannot write the pcap header");
         }
     }
@@ -214,7 +211,7 @@ bool RecordingWriter::flush_file(OpenFile& file) {
     bool ok = true;
     std::size_t done = 0;
     while (done < file.buffer.size()) {
-        const ssize_t n = ::write(file.fd, file.buffer.data() + done, file.buffer.size() - done);
+        const ssize_t n = ::write(file.fd.get(), file.buffer.data() + done, file.buffer.size() - done);
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) {
             ++counters_.write_errors;

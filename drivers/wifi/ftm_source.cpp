@@ -144,8 +144,11 @@ std::vector<nl::FtmPeer> parse_ftm_targets(const std::string& text) {
 
 FtmSource::FtmSource(FtmOptions options, hal::MeasurementSink& sink, hal::RawTap* tap, TransportFactory factory,
                      std::optional<std::uint32_t> ifindex)
-    : options_(std::move(options)), sink_(sink), tap_(tap), factory_(std::move(factory)), ifindex_(ifindex),
-      reconnect_(options_.backoff) {
+    : ReopeningSource(options.backoff, sink),
+      options_(std::move(options)),
+      tap_(tap),
+      factory_(std::move(factory)),
+      ifindex_(ifindex) {
     if (options_.targets.empty()) throw std::invalid_argument("wifi-ftm: no targets");
     if (options_.interval <= hal::Duration::zero()) throw std::invalid_argument("wifi-ftm: interval must be positive");
     if (options_.timeout <= hal::Duration::zero()) throw std::invalid_argument("wifi-ftm: timeout must be positive");
@@ -162,7 +165,7 @@ nl::FtmRequest FtmSource::request() const {
     return r;
 }
 
-void FtmSource::try_open(hal::MonoTime now) {
+ReopeningSource::OpenResult FtmSource::open_device(hal::MonoTime) {
     try {
         if (!ifindex_) {
             const unsigned index = if_nametoindex(options_.interface.c_str());
@@ -172,32 +175,25 @@ void FtmSource::try_open(hal::MonoTime now) {
         transport_ = factory_();
         if (!transport_) throw std::runtime_error("wifi-ftm: no transport");
     } catch (const std::exception& e) {
-        transport_.reset();
-        if (reconnect_.on_failure(now)) {
-            sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, e.what()});
-        }
-        return;
+        return OpenResult::failed(e.what());
     }
-    const auto kind = reconnect_.on_success();
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, options_.interface});
-    const auto announcement = transport_->family_announcement();
-    if (!announcement.empty()) tap(now, announcement);
-    next_start_ = now;  // the first session at once
+    return OpenResult::ok(options_.interface);
 }
 
-std::optional<hal::MonoTime> FtmSource::wake_at() const {
-    if (!transport_) return reconnect_.retry_at();
+void FtmSource::on_opened(hal::MonoTime now) {
+    const auto announcement = transport_->family_announcement();
+    if (!announcement.empty()) tap(now, announcement);
+    next_start_ = now;
+    on_open_wake(now);
+}
+
+std::optional<hal::MonoTime> FtmSource::open_wake_at() const {
     std::optional<hal::MonoTime> t = next_start_;
     if (session_ && (!t || session_->deadline < *t)) t = session_->deadline;
     return t;
 }
 
-void FtmSource::on_wake(hal::MonoTime now) {
-    if (!transport_) {
-        if (!reconnect_.retry_due(now)) return;
-        try_open(now);
-        if (!transport_) return;
-    }
+void FtmSource::on_open_wake(hal::MonoTime now) {
     if (session_ && now >= session_->deadline) {
         ++counters_.timeouts;
         session_.reset();
@@ -259,7 +255,7 @@ void FtmSource::handle_result(nl_msg* msg, const nl::PmsrResult& result, hal::Mo
     for (const nl::PmsrPeerResult& peer : result.peers) {
         if (auto r = nl::to_wifi_range(peer, options_.device, now)) {
             ++counters_.ranges;
-            sink_.on_measurement(std::move(*r));
+            sink().on_measurement(std::move(*r));
         } else {
             ++counters_.failed_peers;
         }
@@ -279,7 +275,7 @@ hal::Counters FtmSource::counters() const {
             {"failed_peers", c.failed_peers}, {"completions", c.completions},
             {"timeouts", c.timeouts},         {"stale_results", c.stale_results},
             {"bad_messages", c.bad_messages}, {"skipped_intervals", c.skipped_intervals},
-            {"open_failures", reconnect_.failures()}};
+            {"open_failures", reconnect().failures()}};
 }
 
 // ---- registry ----

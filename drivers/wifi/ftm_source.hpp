@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
 #include "drivers/registry.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"
 #include "hal/source.hpp"
@@ -90,7 +91,7 @@ struct FtmCounters {
     std::uint64_t skipped_intervals = 0;  // an interval came while a session was still running
 };
 
-class FtmSource final : public hal::Source {
+class FtmSource final : public ReopeningSource {
 public:
     using TransportFactory = std::function<std::unique_ptr<FtmTransport>()>;
     // Resolves `interface` to an ifindex at open (if_nametoindex), unless
@@ -102,12 +103,10 @@ public:
     std::string name() const override;
     int fd() const override { return transport_ ? transport_->fd() : -1; }
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override;
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
 
     const FtmCounters& ftm_counters() const { return counters_; }
-    bool is_open() const { return transport_ != nullptr; }
+    bool is_open() const override { return transport_ != nullptr; }
     // The request the source sends each interval (for tests and docs).
     nl80211::FtmRequest request() const;
 
@@ -116,19 +115,22 @@ private:
         std::uint64_t cookie = 0;
         hal::MonoTime deadline;
     };
-    void try_open(hal::MonoTime now);
+    OpenResult open_device(hal::MonoTime now) override;
+    void close_device() override { transport_.reset(); }
+    // Taps the family announcement and starts the first session at once.
+    void on_opened(hal::MonoTime now) override;
+    std::optional<hal::MonoTime> open_wake_at() const override;
+    void on_open_wake(hal::MonoTime now) override;
     void start_session(hal::MonoTime now);
     void handle(nl_msg* msg, hal::MonoTime now);
     void handle_result(nl_msg* msg, const nl80211::PmsrResult& result, hal::MonoTime now);
     void tap(hal::MonoTime t, std::span<const std::uint8_t> bytes);
 
     FtmOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
     TransportFactory factory_;
     std::optional<std::uint32_t> ifindex_;
     std::unique_ptr<FtmTransport> transport_;
-    Reconnect reconnect_;
     std::optional<hal::MonoTime> next_start_;
     std::optional<Session> session_;
     FtmCounters counters_;

@@ -12,7 +12,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "drivers/pps/kernel_pps.hpp"
+#include "drivers/common/clock_pair.hpp"
 #include "drivers/wifi/nl80211_socket.hpp"
 
 namespace seampos::drivers::wifi {
@@ -62,34 +62,28 @@ namespace {
 
 // SIOCGIFFLAGS/SIOCSIFFLAGS through any socket; returns -errno on failure.
 int get_flags(const std::string& ifname, short& flags) {
-    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (s < 0) return -errno;
+    const UniqueFd s(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+    if (!s) return -errno;
     ifreq ifr{};
     std::strncpy(ifr.ifr_name, ifname.c_str(), IFNAMSIZ - 1);
-    const int r = ::ioctl(s, SIOCGIFFLAGS, &ifr);
-    const int e = errno;
-    ::close(s);
-    if (r < 0) return -e;
+    if (::ioctl(s.get(), SIOCGIFFLAGS, &ifr) < 0) return -errno;
     flags = ifr.ifr_flags;
     return 0;
 }
 
 int set_flags(const std::string& ifname, short flags) {
-    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (s < 0) return -errno;
+    const UniqueFd s(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+    if (!s) return -errno;
     ifreq ifr{};
     std::strncpy(ifr.ifr_name, ifname.c_str(), IFNAMSIZ - 1);
     ifr.ifr_flags = flags;
-    const int r = ::ioctl(s, SIOCSIFFLAGS, &ifr);
-    const int e = errno;
-    ::close(s);
-    return r < 0 ? -e : 0;
+    return ::ioctl(s.get(), SIOCSIFFLAGS, &ifr) < 0 ? -errno : 0;
 }
 
 std::string errtext(int e) { return std::strerror(e < 0 ? -e : e); }
 
-// The PPS driver's clock-pair sampling: the tightest of three bounds the offset.
-std::int64_t sample_realtime_minus_mono() { return pps::realtime_minus_mono_ns(pps::sample_clock_pair()); }
+// The tightest of three clock-pair samples bounds the offset (drivers/common/clock_pair.hpp).
+std::int64_t sample_realtime_minus_mono() { return realtime_minus_mono_ns(sample_clock_pair()); }
 
 std::uint32_t pick_phy(const std::vector<nl80211::Phy>& phys, const std::optional<std::string>& want) {
     for (const auto& p : phys) {
@@ -101,7 +95,7 @@ std::uint32_t pick_phy(const std::vector<nl80211::Phy>& phys, const std::optiona
 }  // namespace
 
 MonitorSource::MonitorSource(MonitorOptions options, hal::MeasurementSink& sink, hal::RawTap* tap)
-    : options_(std::move(options)), sink_(sink), tap_(tap), reconnect_(options_.backoff) {
+    : ReopeningSource(options.backoff, sink), options_(std::move(options)), tap_(tap) {
     if (options_.interface.empty() || options_.interface.size() >= IFNAMSIZ) {
         throw std::invalid_argument("wifi-monitor: interface name must be 1-15 characters");
     }
@@ -145,61 +139,46 @@ void MonitorSource::setup_interface() {
 
 void MonitorSource::open_socket() {
     // Protocol 0 receives nothing until bind, so the filter is in place first.
-    fd_ = ::socket(AF_PACKET, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) throw std::runtime_error("AF_PACKET socket: " + errtext(errno));
+    fd_.reset(::socket(AF_PACKET, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+    if (!fd_) throw std::runtime_error("AF_PACKET socket: " + errtext(errno));
     auto filter = beacon_filter();
     sock_fprog prog{static_cast<unsigned short>(filter.size()), filter.data()};
     const int on = 1;
-    if (::setsockopt(fd_, SOL_SOCKET, SO_ATTACH_FILTER, &prog, sizeof prog) < 0 ||
-        ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) {
+    if (::setsockopt(fd_.get(), SOL_SOCKET, SO_ATTACH_FILTER, &prog, sizeof prog) < 0 ||
+        ::setsockopt(fd_.get(), SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) {
         throw std::runtime_error("AF_PACKET setsockopt: " + errtext(errno));
     }
     // A larger buffer rides out event-loop stalls; failure only costs drops.
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options_.rcvbuf_bytes, sizeof options_.rcvbuf_bytes);
+    ::setsockopt(fd_.get(), SOL_SOCKET, SO_RCVBUF, &options_.rcvbuf_bytes, sizeof options_.rcvbuf_bytes);
     sockaddr_ll sll{};
     sll.sll_family = AF_PACKET;
     sll.sll_protocol = htons(ETH_P_ALL);
     sll.sll_ifindex = static_cast<int>(ifindex_);
-    if (::bind(fd_, reinterpret_cast<sockaddr*>(&sll), sizeof sll) < 0) {
+    if (::bind(fd_.get(), reinterpret_cast<sockaddr*>(&sll), sizeof sll) < 0) {
         throw std::runtime_error("bind to " + options_.interface + ": " + errtext(errno));
     }
 }
 
-void MonitorSource::try_open(hal::MonoTime now) {
+ReopeningSource::OpenResult MonitorSource::open_device(hal::MonoTime) {
     try {
         setup_interface();
         open_socket();
     } catch (const std::exception& e) {
-        if (fd_ >= 0) ::close(fd_);
-        fd_ = -1;
-        if (reconnect_.on_failure(now)) {
-            sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, e.what()});
-        }
-        return;
+        return OpenResult::failed(e.what());
     }
-    const auto kind = reconnect_.on_success();
-    sink_.on_measurement(hal::SourceEvent{name(), now, kind, options_.interface});
+    return OpenResult::ok(options_.interface);
+}
+
+void MonitorSource::on_opened(hal::MonoTime now) {
     if (options_.channels.size() > 1) next_hop_at_ = now + options_.dwell;
 }
 
-void MonitorSource::lose(hal::MonoTime now, const std::string& why) {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
+void MonitorSource::close_device() {
+    fd_.reset();
     next_hop_at_.reset();
-    reconnect_.on_lost(now);
-    sink_.on_measurement(hal::SourceEvent{name(), now, hal::SourceEvent::Kind::Lost, why});
 }
 
-std::optional<hal::MonoTime> MonitorSource::wake_at() const {
-    if (fd_ < 0) return reconnect_.retry_at();
-    return next_hop_at_;
-}
-
-void MonitorSource::on_wake(hal::MonoTime now) {
-    if (fd_ < 0) {
-        if (reconnect_.retry_due(now)) try_open(now);
-        return;
-    }
+void MonitorSource::on_open_wake(hal::MonoTime now) {
     if (next_hop_at_ && now >= *next_hop_at_) hop(now);
 }
 
@@ -224,14 +203,14 @@ bool MonitorSource::read_one(std::int64_t realtime_minus_mono_ns, std::vector<st
     mh.msg_iovlen = 1;
     mh.msg_control = control;
     mh.msg_controllen = sizeof control;
-    const ssize_t n = ::recvmsg(fd_, &mh, MSG_DONTWAIT);
+    const ssize_t n = ::recvmsg(fd_.get(), &mh, MSG_DONTWAIT);
     if (n < 0) return false;
     std::optional<std::int64_t> t_real;
     for (cmsghdr* c = CMSG_FIRSTHDR(&mh); c != nullptr; c = CMSG_NXTHDR(&mh, c)) {
         if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
             timespec ts{};
             std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-            t_real = pps::timespec_to_ns(ts);
+            t_real = timespec_to_ns(ts);
         }
     }
     std::int64_t t_mono = 0;
@@ -241,7 +220,7 @@ bool MonitorSource::read_one(std::int64_t realtime_minus_mono_ns, std::vector<st
         ++no_timestamp_;  // never seen on Linux; the read time is the best left
         timespec now{};
         ::clock_gettime(CLOCK_MONOTONIC, &now);
-        t_mono = pps::timespec_to_ns(now).value_or(0);
+        t_mono = timespec_to_ns(now).value_or(0);
     }
     const std::span<const std::uint8_t> frame(buf.data(), static_cast<std::size_t>(n));
     const hal::MonoTime t_rx = hal::mono_from_ns(t_mono);
@@ -249,12 +228,12 @@ bool MonitorSource::read_one(std::int64_t realtime_minus_mono_ns, std::vector<st
         tap_->on_raw(options_.device, "wifi.pcap", t_rx,
                      {reinterpret_cast<const char*>(frame.data()), frame.size()});
     }
-    if (auto beacon = decode_monitor_frame(frame, t_rx, options_.device, frames_)) sink_.on_measurement(*beacon);
+    if (auto beacon = decode_monitor_frame(frame, t_rx, options_.device, frames_)) sink().on_measurement(*beacon);
     return true;
 }
 
 void MonitorSource::on_readable(hal::MonoTime now) {
-    if (fd_ < 0) return;
+    if (!fd_) return;
     std::vector<std::uint8_t> buf(65536);
     const std::int64_t offset = sample_realtime_minus_mono();
     for (std::size_t i = 0; i < options_.max_frames_per_read; ++i) {
@@ -267,12 +246,11 @@ void MonitorSource::on_readable(hal::MonoTime now) {
     }
     tpacket_stats st{};
     socklen_t len = sizeof st;
-    if (fd_ >= 0 && ::getsockopt(fd_, SOL_PACKET, PACKET_STATISTICS, &st, &len) == 0) kernel_drops_ += st.tp_drops;
+    if (fd_ && ::getsockopt(fd_.get(), SOL_PACKET, PACKET_STATISTICS, &st, &len) == 0) kernel_drops_ += st.tp_drops;
 }
 
 void MonitorSource::teardown() {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
+    fd_.reset();
     try {
         if (created_ && nl_) {
             nl80211::delete_interface(*nl_, ifindex_);

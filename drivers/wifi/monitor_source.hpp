@@ -13,8 +13,8 @@
 //    attached before the socket is bound so no unfiltered frame slips in, and
 //    SO_TIMESTAMPNS receive times.
 // Clock domains: the kernel's receive time is CLOCK_REALTIME; each read batch
-// maps it to CLOCK_MONOTONIC with the clock-pair sample of drivers/pps
-// (ClockSample / realtime_to_mono_ns).
+// maps it to CLOCK_MONOTONIC with one clock-pair sample
+// (drivers/common/clock_pair.hpp).
 // Teardown deletes the interface only if this source created it, and puts an
 // existing interface back down only if this source brought it up.
 #pragma once
@@ -30,6 +30,8 @@
 #include <vector>
 
 #include "drivers/common/reconnect.hpp"
+#include "drivers/common/reopening_source.hpp"
+#include "drivers/common/unique_fd.hpp"
 #include "drivers/registry.hpp"
 #include "drivers/wifi/monitor_frame.hpp"
 #include "drivers/wifi/nl80211_msg.hpp"
@@ -70,7 +72,7 @@ struct MonitorOptions {
     BackoffOptions backoff;
 };
 
-class MonitorSource final : public hal::Source {
+class MonitorSource final : public ReopeningSource {
 public:
     MonitorSource(MonitorOptions options, hal::MeasurementSink& sink, hal::RawTap* tap);
     ~MonitorSource() override;
@@ -78,33 +80,33 @@ public:
     MonitorSource& operator=(const MonitorSource&) = delete;
 
     std::string name() const override;
-    int fd() const override { return fd_; }
+    int fd() const override { return fd_.get(); }
     void on_readable(hal::MonoTime now) override;
-    std::optional<hal::MonoTime> wake_at() const override;
-    void on_wake(hal::MonoTime now) override;
     hal::Counters counters() const override;
 
     const FrameCounters& frame_counters() const { return frames_; }
-    bool is_open() const { return fd_ >= 0; }
+    bool is_open() const override { return static_cast<bool>(fd_); }
 
 private:
-    void try_open(hal::MonoTime now);
+    OpenResult open_device(hal::MonoTime now) override;
+    // Closes the socket only; the interface stays as set up until teardown().
+    void close_device() override;
+    void on_opened(hal::MonoTime now) override;
+    std::optional<hal::MonoTime> open_wake_at() const override { return next_hop_at_; }
+    void on_open_wake(hal::MonoTime now) override;
     void setup_interface();
     void open_socket();
     void hop(hal::MonoTime now);
-    void lose(hal::MonoTime now, const std::string& why);
     void teardown();
     bool read_one(std::int64_t realtime_minus_mono_ns, std::vector<std::uint8_t>& buf);
 
     MonitorOptions options_;
-    hal::MeasurementSink& sink_;
     hal::RawTap* tap_;
     std::unique_ptr<nl80211::Socket> nl_;  // only when nl80211 is needed
-    int fd_ = -1;
+    UniqueFd fd_;
     unsigned ifindex_ = 0;
     bool created_ = false;
     bool brought_up_ = false;
-    Reconnect reconnect_;
     std::size_t channel_index_ = 0;
     std::optional<hal::MonoTime> next_hop_at_;
     FrameCounters frames_;

@@ -1,7 +1,6 @@
 #include "drivers/wifi/nl80211_msg.hpp"
 
 #include <netlink/attr.h>
-#include <netlink/genl/genl.h>
 
 #include <algorithm>
 #include <cmath>
@@ -27,6 +26,28 @@ NlMsg message_from_bytes(std::span<const std::uint8_t> bytes) {
     std::vector<std::uint32_t> aligned((head.nlmsg_len + 3) / 4);
     std::memcpy(aligned.data(), bytes.data(), head.nlmsg_len);
     return NlMsg(nlmsg_convert(reinterpret_cast<nlmsghdr*>(aligned.data())));
+}
+
+// ---- generic-netlink framing ----
+
+bool put_genl_header(nl_msg* msg, std::uint32_t port, std::uint32_t seq, int family, int flags,
+                     std::uint8_t cmd, std::uint8_t version) {
+    nlmsghdr* nlh = nlmsg_put(msg, port, seq, family, GENL_HDRLEN, flags);
+    if (nlh == nullptr) return false;
+    genlmsghdr hdr{};
+    hdr.cmd = cmd;
+    hdr.version = version;
+    std::memcpy(nlmsg_data(nlh), &hdr, sizeof hdr);
+    return true;
+}
+
+const genlmsghdr* genl_header(nlmsghdr* nlh) {
+    if (!nlmsg_valid_hdr(nlh, GENL_HDRLEN)) return nullptr;
+    return static_cast<const genlmsghdr*>(nlmsg_data(nlh));
+}
+
+int parse_genl_attrs(nlmsghdr* nlh, nlattr** tb, int max_type, const nla_policy* policy) {
+    return nlmsg_parse(nlh, GENL_HDRLEN, tb, max_type, policy);
 }
 
 // ---- channels ----
@@ -55,9 +76,7 @@ namespace {
 NlMsg new_message(int family, std::uint8_t cmd, int flags) {
     NlMsg msg(nlmsg_alloc());
     if (!msg) throw std::bad_alloc();
-    if (genlmsg_put(msg.get(), NL_AUTO_PORT, NL_AUTO_SEQ, family, 0, flags, cmd, 0) == nullptr) {
-        throw std::bad_alloc();
-    }
+    if (!put_genl_header(msg.get(), NL_AUTO_PORT, NL_AUTO_SEQ, family, flags, cmd, 0)) throw std::bad_alloc();
     return msg;
 }
 

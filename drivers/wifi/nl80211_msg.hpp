@@ -11,6 +11,7 @@
 // the exact trees.
 #pragma once
 
+#include <linux/genetlink.h>
 #include <linux/nl80211.h>
 #include <netlink/msg.h>
 
@@ -36,6 +37,19 @@ std::span<const std::uint8_t> message_bytes(nl_msg* msg);
 // A copy of raw bytes as an nl_msg; nothing when they do not hold one whole,
 // consistent netlink message header (the attributes are checked by the parsers).
 NlMsg message_from_bytes(std::span<const std::uint8_t> bytes);
+
+// ---- generic-netlink framing ----
+// What libnl-genl's genlmsg_put / genlmsg_valid_hdr / genlmsg_parse do, on
+// libnl-3's nlmsg_* alone, so decoding needs no libnl-genl (only the sockets do).
+
+// Appends the netlink and genl headers (no family-specific header). False when
+// the message has no room left.
+bool put_genl_header(nl_msg* msg, std::uint32_t port, std::uint32_t seq, int family, int flags,
+                     std::uint8_t cmd, std::uint8_t version);
+// The genl header of a message long enough to hold one, else nullptr.
+const genlmsghdr* genl_header(nlmsghdr* nlh);
+// The attributes after the genl header into tb[0..max_type]: 0, or a negative libnl error.
+int parse_genl_attrs(nlmsghdr* nlh, nlattr** tb, int max_type, const nla_policy* policy);
 
 // ---- channels ----
 

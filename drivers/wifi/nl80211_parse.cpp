@@ -3,7 +3,6 @@
 // rejected by libnl before it is read, and nested trees are walked with
 // nla_for_each_nested (bounds-checked by nla_ok).
 #include <netlink/attr.h>
-#include <netlink/genl/genl.h>
 
 #include <algorithm>
 #include <array>
@@ -48,10 +47,9 @@ TopPolicy& top_policy() {
 bool parse_top(nl_msg* msg, int family, int cmd, std::array<nlattr*, NL80211_ATTR_MAX + 1>& tb) {
     nlmsghdr* nlh = nlmsg_hdr(msg);
     if (family >= 0 && nlh->nlmsg_type != family) return false;
-    if (!genlmsg_valid_hdr(nlh, 0)) return false;
-    const auto* gnlh = static_cast<const genlmsghdr*>(nlmsg_data(nlh));
-    if (gnlh->cmd != cmd) return false;
-    return genlmsg_parse(nlh, 0, tb.data(), NL80211_ATTR_MAX, top_policy().get()) == 0;
+    const genlmsghdr* gnlh = genl_header(nlh);
+    if (gnlh == nullptr || gnlh->cmd != cmd) return false;
+    return parse_genl_attrs(nlh, tb.data(), NL80211_ATTR_MAX, top_policy().get()) == 0;
 }
 
 template <std::size_t N>

@@ -7,7 +7,7 @@ find_program(TSHARK_EXECUTABLE tshark)
 
 # Decoders on hand-built frames and the radiotap-library vectors (docs/wifi.md).
 add_executable(test_wifi_decode test_radiotap.cpp test_beacon.cpp)
-target_link_libraries(test_wifi_decode PRIVATE seampos_drivers seampos_test_support seampos_warnings
+target_link_libraries(test_wifi_decode PRIVATE seampos_drivers_decode seampos_test_support seampos_warnings
     PkgConfig::ZLIB_WIFI_TEST)
 gtest_discover_tests(test_wifi_decode PROPERTIES LABELS unit)
 
