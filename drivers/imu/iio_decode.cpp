@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "drivers/common/le_bytes.hpp"
+
 namespace seampos::drivers::imu {
 
 namespace {
@@ -31,12 +33,8 @@ bool decodable(const IioScanType& t) {
 }
 
 std::uint64_t load_unsigned(const std::uint8_t* p, std::size_t n, bool big_endian) {
-    std::uint64_t v = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::size_t byte = big_endian ? i : n - 1 - i;
-        v = (v << 8) | p[byte];
-    }
-    return v;
+    const std::span<const std::uint8_t> bytes(p, n);
+    return big_endian ? be_bytes(bytes, 0, n) : le_bytes(bytes, 0, n);
 }
 
 void store_unsigned(std::uint8_t* p, std::size_t n, bool big_endian, std::uint64_t v) {

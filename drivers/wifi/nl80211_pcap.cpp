@@ -6,6 +6,8 @@
 #include <memory>
 #include <stdexcept>
 
+#include "drivers/common/le_bytes.hpp"
+
 namespace seampos::drivers::wifi::nl80211 {
 
 namespace {
@@ -17,8 +19,7 @@ struct PcapCloser {
 // One record's netlink message, or nothing when the cooked header is not netlink/genl.
 std::optional<std::span<const std::uint8_t>> netlink_payload(std::span<const std::uint8_t> packet) {
     if (packet.size() < kCookedHeaderBytes + NLMSG_HDRLEN) return std::nullopt;
-    const auto be16 = [&](std::size_t at) { return static_cast<std::uint16_t>((packet[at] << 8) | packet[at + 1]); };
-    if (be16(2) != kArphrdNetlink || be16(14) != NETLINK_GENERIC) return std::nullopt;
+    if (be16(packet, 2) != kArphrdNetlink || be16(packet, 14) != NETLINK_GENERIC) return std::nullopt;
     return packet.subspan(kCookedHeaderBytes);
 }
 
