@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "hal/time.hpp"
+#include "hal/units.hpp"
 #include "hal/wifi.hpp"
 
 namespace seampos::drivers::wifi::nl80211 {
@@ -177,7 +178,7 @@ std::optional<PmsrResult> parse_pmsr_result(std::span<const std::uint8_t> bytes,
 // The cookie the kernel answers PEER_MEASUREMENT_START with.
 std::optional<std::uint64_t> parse_pmsr_cookie(nl_msg* msg);
 
-inline constexpr double kSpeedOfLightMps = 299'792'458.0;
+using hal::kSpeedOfLightMps;  // hal/units.hpp: the one definition
 
 // A successful FTM peer result as a range: distance_mm when the driver gives it,
 // else RTT·c/2 (iwlwifi reports RTT only). Variance from dist_variance (mm²) or

@@ -1,9 +1,10 @@
 #include "engine/time/clock_mapper.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "engine/estimation/kalman.hpp"
 
 namespace seampos::engine {
 
@@ -58,7 +59,7 @@ void ClockMapper::predict_to(std::int64_t t_ns) {
     const double dt_s = hal::seconds_of(dt_ns);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
-    p_ = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+    p_ = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
     anchor_utc_ns_ += dt_ns;  // the anchor follows t_k, so x_(0) stays a small residual
     t_k_ns_ = t_ns;
     fold_offset();
@@ -70,24 +71,12 @@ double ClockMapper::innovation_ns(std::int64_t z_utc_ns) const {
     return static_cast<double>(z_utc_ns - anchor_utc_ns_) - clock_model::measurement(x_);
 }
 
-// Gated Kalman update with the Joseph-form covariance; false when gated.
+// Gated Kalman update (engine/estimation/kalman.hpp); false when gated.
 bool ClockMapper::update(double innovation, double r_ns2) {
-    const Eigen::RowVector2d h = clock_model::measurement_jacobian();
-    Eigen::Matrix<double, 1, 1> s;
-    s(0, 0) = (h * p_ * h.transpose())(0, 0) + r_ns2;
-    const auto s_ldlt = s.ldlt();
-    Eigen::Matrix<double, 1, 1> y;
-    y(0, 0) = innovation;
-    const double chi2 = (y.transpose() * s_ldlt.solve(y))(0, 0);
-    if (!(chi2 <= config_.gate_chi2)) {
+    if (kalman_update<2>(x_, p_, clock_model::measurement_jacobian(), innovation, r_ns2, config_.gate_chi2).rejected) {
         ++counters_.gated;
         return false;
     }
-    const Eigen::Vector2d k = s_ldlt.solve(h * p_).transpose();
-    const Eigen::Matrix2d i_kh = Eigen::Matrix2d::Identity() - k * h;
-    x_ += k * innovation;
-    p_ = i_kh * p_ * i_kh.transpose() + k * r_ns2 * k.transpose();
-    p_ = 0.5 * (p_ + p_.transpose());
     fold_offset();
     return true;
 }
@@ -95,7 +84,7 @@ bool ClockMapper::update(double innovation, double r_ns2) {
 double ClockMapper::predicted_sigma_ns(std::int64_t t_ns) const {
     const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
-    const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+    const Eigen::Matrix2d p = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
     return std::sqrt(std::max(p(0, 0), 0.0));
 }
 

@@ -1,9 +1,10 @@
 #include "engine/wifi/ap_tracker.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 
+#include "engine/estimation/geometry.hpp"
+#include "engine/estimation/kalman.hpp"
 #include "engine/wifi/sync.hpp"
 
 namespace seampos::engine {
@@ -15,9 +16,7 @@ double pseudorange(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector
 }
 
 Eigen::RowVector4d jacobian(const Eigen::Vector4d& x, double ap_up_m, const Eigen::Vector3d& rx_m) {
-    const Eigen::Vector3d d = rx_m - Eigen::Vector3d(x(0), x(1), ap_up_m);
-    const double r = d.norm();
-    const Eigen::Vector3d u = r > 0.0 ? Eigen::Vector3d(d / r) : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d u = unit_from(Eigen::Vector3d(x(0), x(1), ap_up_m), rx_m);
     return {-u(0), -u(1), 1.0, 0.0};
 }
 
@@ -56,9 +55,7 @@ ApTracker::ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrack
 void ApTracker::predict_to(std::int64_t t_ns) {
     const double dt = hal::seconds_between(t_ns_, t_ns);
     if (dt <= 0.0) return;
-    const Eigen::Matrix4d f = ap_tracker_model::transition(dt);
-    x_ = f * x_;
-    p_ = f * p_ * f.transpose() + ap_tracker_model::process_noise(dt, config_.clock);
+    kalman_predict<4>(x_, p_, ap_tracker_model::transition(dt), ap_tracker_model::process_noise(dt, config_.clock));
     t_ns_ = t_ns;
 }
 
@@ -88,8 +85,7 @@ TrackOutcome ApTracker::update(const ApObservation& obs) {
     last_by_device_[obs.device] = t;
     const double r = timing_ns2 * kMPerNs * kMPerNs + inflation * u.dot(obs.rx_cov_enu_m2 * u);
     const double innovation = p_m - ap_tracker_model::pseudorange(x_, ap_up_m_, rx) - x_(3) * dt_back;
-    const Eigen::Matrix<double, 1, 1> s(h * p_ * h.transpose() + r);
-    if (innovation * innovation > config_.gate_chi2 * s(0, 0)) {
+    if (kalman_update<4>(x_, p_, h, innovation, r, config_.gate_chi2).rejected) {
         ++counters_.gated;
         if (++consecutive_gated_ >= config_.relock_after_gated) {
             lost_ = true;
@@ -99,12 +95,6 @@ TrackOutcome ApTracker::update(const ApObservation& obs) {
         return TrackOutcome::Gated;
     }
     consecutive_gated_ = 0;
-    const Eigen::Matrix<double, 1, 4> hp = h * p_;
-    const Eigen::Matrix<double, 1, 4> kt = s.ldlt().solve(hp);
-    const Eigen::Vector4d k = kt.transpose();
-    x_ += k * innovation;
-    const Eigen::Matrix4d ikh = Eigen::Matrix4d::Identity() - k * h;
-    p_ = ikh * p_ * ikh.transpose() + k * r * k.transpose();  // Joseph form
     ++counters_.updates;
     ++used_;
     return TrackOutcome::Updated;

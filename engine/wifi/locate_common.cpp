@@ -1,6 +1,5 @@
 #include "engine/wifi/locate_common.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -8,40 +7,6 @@
 #include "engine/wifi/waploc.hpp"
 
 namespace seampos::engine {
-
-Eigen::Vector3d unit_from(const Eigen::Vector3d& ap, const Eigen::Vector3d& rx) {
-    const Eigen::Vector3d d = rx - ap;
-    const double n = d.norm();
-    return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
-}
-
-Eigen::Matrix3d covariance_chol(const Eigen::Matrix3d& cov) {
-    const Eigen::LLT<Eigen::Matrix3d> llt(cov);
-    if (llt.info() == Eigen::Success) return llt.matrixL();
-    return cov.diagonal().cwiseMax(0.0).cwiseSqrt().asDiagonal();
-}
-
-double robust_weight(RobustLoss loss, double u, const RobustTuning& t) {
-    const double a = std::abs(u);
-    switch (loss) {
-        case RobustLoss::None: return 1.0;
-        case RobustLoss::Huber: return a <= t.huber_k ? 1.0 : t.huber_k / a;
-        case RobustLoss::Cauchy: return 1.0 / (1.0 + (u / t.cauchy_c) * (u / t.cauchy_c));
-    }
-    return 1.0;
-}
-
-double robust_rho(RobustLoss loss, double u, const RobustTuning& t) {
-    const double a = std::abs(u);
-    switch (loss) {
-        case RobustLoss::None: return 0.5 * u * u;
-        case RobustLoss::Huber:
-            return a <= t.huber_k ? 0.5 * u * u : t.huber_k * a - 0.5 * t.huber_k * t.huber_k;
-        case RobustLoss::Cauchy:
-            return 0.5 * t.cauchy_c * t.cauchy_c * std::log1p((u / t.cauchy_c) * (u / t.cauchy_c));
-    }
-    return 0.5 * u * u;
-}
 
 ReferenceLine reference_line(const std::vector<Eigen::Vector3d>& positions_m) {
     ReferenceLine line;

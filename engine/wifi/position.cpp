@@ -5,16 +5,11 @@
 #include <cmath>
 
 #include "engine/estimation/crlb.hpp"
+#include "engine/estimation/least_squares.hpp"
 
 namespace seampos::engine {
 
 namespace {
-
-Eigen::Vector3d unit_to(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
-    const Eigen::Vector3d d = from - to;
-    const double n = d.norm();
-    return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
-}
 
 // T_rx − t_tx in ns as a double that stays small: the whole offset is removed in int64 first.
 double corrected_ns(const BeaconTiming& b, std::int64_t offset_whole_ns, double offset_frac_ns) {
@@ -30,7 +25,7 @@ struct Weighted {
 
 Weighted row(const ApRangeInput& r, const Eigen::Vector3d& x, const WifiPositionConfig& c) {
     const Eigen::Vector3d pos(x(0), x(1), c.device_up_m);
-    const Eigen::Vector3d u = unit_to(pos, r.ap_enu_m);
+    const Eigen::Vector3d u = unit_from(r.ap_enu_m, pos);
     const double var = u.dot(r.ap_cov_enu_m2 * u) + r.range_sigma_m * r.range_sigma_m;
     const double res = r.range_m - wifi_position_model::range(x, c.device_up_m, r.ap_enu_m,
                                                                c.estimate_device_bias);
@@ -60,6 +55,17 @@ void normal(const std::vector<ApRangeInput>& rs, const Eigen::Vector3d& x,
     }
     if (!c.estimate_device_bias) a(2, 2) = 1.0;
 }
+
+// The device's solve for the shared Levenberg-Marquardt (no robust loss).
+struct DeviceProblem {
+    using Vec = Eigen::Vector3d;
+    using Mat = Eigen::Matrix3d;
+    const std::vector<ApRangeInput>* ranges;
+    const WifiPositionConfig* config;
+
+    double cost(const Vec& x, RobustLoss /*loss*/) const { return engine::cost(*ranges, x, *config); }
+    void normal(const Vec& x, RobustLoss /*loss*/, Mat& a, Vec& g) const { engine::normal(*ranges, x, *config, a, g); }
+};
 
 }  // namespace
 
@@ -145,7 +151,7 @@ double range(const Eigen::Vector3d& x, double up_m, const Eigen::Vector3d& ap_m,
 
 Eigen::RowVector3d jacobian(const Eigen::Vector3d& x, double up_m, const Eigen::Vector3d& ap_m,
                             bool with_bias) {
-    const Eigen::Vector3d u = unit_to(Eigen::Vector3d(x(0), x(1), up_m), ap_m);
+    const Eigen::Vector3d u = unit_from(ap_m, Eigen::Vector3d(x(0), x(1), up_m));
     return {u(0), u(1), with_bias ? 1.0 : 0.0};
 }
 
@@ -165,38 +171,13 @@ WifiPositionSolution locate_device(const std::vector<ApRangeInput>& ranges,
         x.head<2>() /= static_cast<double>(ranges.size());
         x.head<2>() += Eigen::Vector2d(1.0, 1.0);  // off the centroid: it may be an AP
     }
-    double lambda = 1e-3;
-    for (; out.iterations < config.max_iterations && !out.converged; ++out.iterations) {
-        Eigen::Matrix3d a;
-        Eigen::Vector3d g;
-        normal(ranges, x, config, a, g);
-        const double c0 = cost(ranges, x, config);
-        bool accepted = false;
-        while (!accepted && lambda < 1e12) {
-            Eigen::Matrix3d d = a;
-            d.diagonal() *= 1.0 + lambda;
-            const Eigen::Vector3d step = d.ldlt().solve(g);
-            if (!step.allFinite()) break;
-            if (cost(ranges, x + step, config) <= c0) {
-                x += step;
-                accepted = true;
-                lambda = std::max(lambda / 10.0, 1e-12);
-                out.converged = step.head<2>().norm() < config.tolerance_m;
-            } else {
-                lambda *= 10.0;
-            }
-        }
-        if (!accepted) out.converged = true;  // no descent left
-    }
-    Eigen::Matrix3d a;
-    Eigen::Vector3d g;
-    normal(ranges, x, config, a, g);
-    const auto ldlt = a.ldlt();
-    if (ldlt.info() != Eigen::Success || ldlt.vectorD().minCoeff() <= 1e-12 * ldlt.vectorD().maxCoeff() ||
-        !x.allFinite()) {
-        return out;
-    }
-    const Eigen::Matrix3d cov = ldlt.solve(Eigen::Matrix3d::Identity());
+    const DeviceProblem pb{&ranges, &config};
+    const LmResult lm = levenberg_marquardt(pb, RobustLoss::None, x, {config.max_iterations, config.tolerance_m, 2});
+    out.iterations = lm.iterations;
+    out.converged = lm.converged;
+    const auto cov_or = solution_covariance(pb, x, RobustLoss::None);
+    if (!cov_or || !x.allFinite()) return out;
+    const Eigen::Matrix3d& cov = *cov_or;
     out.valid = true;
     out.enu_m = {x(0), x(1), config.device_up_m};
     out.cov_enu_m2.setZero();

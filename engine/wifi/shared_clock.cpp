@@ -11,8 +11,6 @@ namespace seampos::engine {
 
 namespace {
 
-constexpr double kNsPerM = 1.0 / kMPerNs;
-
 // White FM's random walk of one clock's phase over dt_s, ns².
 double wander_ns2(const ClockNoise& clock, double dt_s) { return clock.h0 / 2.0 * std::abs(dt_s) * 1e18; }
 

@@ -1,8 +1,9 @@
 #include "engine/wifi/sync.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+
+#include "engine/estimation/kalman.hpp"
 
 namespace seampos::engine {
 
@@ -51,8 +52,7 @@ OffsetAt offset_at(const ApClockState& state, hal::UtcTime t, const ClockNoise& 
     const double dt_s = hal::seconds_of(hal::to_ns(t) - hal::to_ns(state.t_utc));
     const double delta_ns = state.offset_frac_ns + state.rate_ppb * dt_s;
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
-    const Eigen::Matrix2d p = f * state.cov_ns_ppb * f.transpose() +
-                              clock_model::process_noise(dt_s, noise);
+    const Eigen::Matrix2d p = kalman_predict_covariance<2>(state.cov_ns_ppb, f, clock_model::process_noise(dt_s, noise));
     const std::int64_t whole = whole_of(delta_ns);
     return {state.offset_ns + whole, delta_ns - static_cast<double>(whole),
             std::sqrt(std::max(p(0, 0), 0.0))};
@@ -171,7 +171,7 @@ void ApClockSync::predict_to(std::int64_t t_ns) {
     const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
-    p_ = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
+    p_ = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
     t_k_ns_ = t_ns;
     // Fold the whole ns of the offset into the anchor so x_(0) stays small.
     const std::int64_t whole = whole_of(x_(0));
@@ -179,19 +179,11 @@ void ApClockSync::predict_to(std::int64_t t_ns) {
     x_(0) -= static_cast<double>(whole);
 }
 
-// Scalar Kalman update, Joseph form (stays symmetric positive semi-definite
-// even when R is tiny against P). False when gated; the state is then unchanged.
+// Gated Kalman update (engine/estimation/kalman.hpp). False when gated; the
+// state is then unchanged.
 bool ApClockSync::update(double innovation_ns, double r_ns2) {
-    const Eigen::RowVector2d h = sync_model::measurement_jacobian();
-    Eigen::Matrix<double, 1, 1> s;
-    s(0, 0) = (h * p_ * h.transpose())(0, 0) + r_ns2;
-    if (innovation_ns * innovation_ns > config_.gate_chi2 * s(0, 0)) return false;
-    const Eigen::Matrix<double, 2, 1> ph = p_ * h.transpose();
-    const Eigen::Matrix<double, 2, 1> k = s.ldlt().solve(ph.transpose()).transpose();
-    x_ += k * innovation_ns;
-    const Eigen::Matrix2d ikh = Eigen::Matrix2d::Identity() - k * h;
-    p_ = ikh * p_ * ikh.transpose() + k * r_ns2 * k.transpose();
-    return true;
+    return !kalman_update<2>(x_, p_, sync_model::measurement_jacobian(), innovation_ns, r_ns2, config_.gate_chi2)
+                .rejected;
 }
 
 void ApClockSync::record_phase(std::int64_t t_ns, std::int64_t y_ns, double y_frac_ns) {

@@ -18,14 +18,12 @@
 #include <vector>
 
 #include "engine/estimation/allan.hpp"
+#include "engine/estimation/constants.hpp"
 #include "engine/core/clock_mapping.hpp"
 #include "hal/time.hpp"
 #include "hal/wifi.hpp"
 
 namespace seampos::engine {
-
-inline constexpr double kSpeedOfLightMps = 299'792'458.0;
-inline constexpr double kMPerNs = kSpeedOfLightMps * 1e-9;  // range of 1 ns of timing
 
 // An AP oscillator as the thesis measured one (Fig 3-16: 2.3 ns at 1 s, 6.1 ns
 // at 10 s, white FM from 1 s to 10 s): h0 = 2·(2.3e-9)²·1 s; random-walk FM far

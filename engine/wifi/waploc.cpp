@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "engine/estimation/crlb.hpp"
+#include "engine/estimation/least_squares.hpp"
 #include "engine/wifi/sync.hpp"
 #include "engine/wifi/waploc_problem.hpp"
 
@@ -18,42 +19,6 @@ namespace {
 
 using waploc_detail::Problem;
 using waploc_detail::ap_position;
-
-// Levenberg-Marquardt (Marquardt's diagonal scaling) on one loss; returns iterations.
-template <int N>
-int lm_stage(const Problem<N>& pb, RobustLoss loss, typename Problem<N>::Vec& x, bool& converged) {
-    using Vec = typename Problem<N>::Vec;
-    using Mat = typename Problem<N>::Mat;
-    double lambda = 1e-3;
-    converged = false;
-    int it = 0;
-    for (; it < pb.config->max_iterations && !converged; ++it) {
-        Mat a;
-        Vec g;
-        pb.normal(x, loss, a, g);
-        const double c0 = pb.cost(x, loss);
-        bool accepted = false;
-        while (!accepted && lambda < 1e12) {
-            Mat damped = a;
-            damped.diagonal() += lambda * a.diagonal().cwiseMax(1e-12);
-            const Vec step = damped.ldlt().solve(g);
-            if (!step.allFinite()) break;
-            const Vec xn = x + step;
-            if (pb.cost(xn, loss) <= c0) {
-                x = xn;
-                accepted = true;
-                lambda = std::max(lambda / 10.0, 1e-12);
-                converged = step.template head<Problem<N>::kPos>().norm() < pb.config->tolerance_m;
-            } else {
-                lambda *= 10.0;
-            }
-        }
-        if (!accepted) {  // no descent left: at a minimum to machine precision
-            converged = true;
-        }
-    }
-    return it;
-}
 
 // b0, b1 by linear least squares with the position held at ap (the start of
 // LM); with a drift prior b1 is taken from it and only b0 is fitted. The
@@ -84,17 +49,12 @@ void init_clock(const Problem<N>& pb, const Eigen::Vector3d& ap, typename Proble
 template <int N>
 void fill_solution(const Problem<N>& pb, const typename Problem<N>::Vec& x, RobustLoss loss,
                    const ApLocatorConfig& config, ApSolution& out) {
-    using Mat = typename Problem<N>::Mat;
-    Mat a;
-    typename Problem<N>::Vec g;
-    pb.normal(x, loss, a, g);
-    const auto ldlt = a.ldlt();
-    const auto d = ldlt.vectorD();
-    if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) {
+    const auto cov_or = solution_covariance(pb, x, loss);
+    if (!cov_or) {
         out.valid = false;
         return;
     }
-    const Mat cov = ldlt.solve(Mat::Identity(a.rows(), a.cols()));
+    const typename Problem<N>::Mat& cov = *cov_or;
     out.ap_enu_m = pb.ap_of(x);
     out.b0_m = x(N - 2);
     out.b1_mps = x(N - 1);
@@ -126,16 +86,10 @@ ApSolution solve_from(const Problem<N>& pb, const ApSolveInput& in, const ApLoca
     for (int k = 0; k < Problem<N>::kPos; ++k) x(k) = start(k);
     init_clock<N>(pb, pb.ap_of(x), x, in.drift);
     ApSolution out;
-    bool converged = false;
-    // The convex loss first; the redescending Cauchy loss only from its
-    // solution, where the outliers already stand out.
-    if (config.loss == RobustLoss::None) {
-        out.iterations = lm_stage<N>(pb, RobustLoss::None, x, converged);
-    } else {
-        out.iterations = lm_stage<N>(pb, RobustLoss::Huber, x, converged);
-        if (config.loss == RobustLoss::Cauchy) out.iterations += lm_stage<N>(pb, RobustLoss::Cauchy, x, converged);
-    }
-    out.converged = converged;
+    const LmResult lm = robust_levenberg_marquardt(pb, config.loss, x,
+                                                   {config.max_iterations, config.tolerance_m, Problem<N>::kPos});
+    out.iterations = lm.iterations;
+    out.converged = lm.converged;
     fill_solution<N>(pb, x, config.loss, config, out);
     out.cost = pb.cost(x, config.loss);
     x_out = x;
@@ -180,13 +134,10 @@ std::vector<Eigen::Vector3d> lm_starts(const ApSolveInput& in, const Line& line,
 // The winner's next_window_prior, at its state with its final robust weights.
 template <int N>
 void hand_on(const Problem<N>& pb, const typename Problem<N>::Vec& x, const ApLocatorConfig& config, ApSolution& out) {
-    typename Problem<N>::Mat a;
-    typename Problem<N>::Vec g;
-    pb.normal(x, config.loss, a, g);
-    const auto ldlt = a.ldlt();
-    if (ldlt.info() != Eigen::Success) return;
-    const typename Problem<N>::Mat cov = ldlt.solve(Problem<N>::Mat::Identity(a.rows(), a.cols()));
-    out.next_window_prior = waploc_detail::next_window_prior<N>(pb, x, cov, out, config.fix_error_correlation_s);
+    // The winner's fill_solution inverted this same matrix, so it is regular.
+    const auto cov = solution_covariance(pb, x, config.loss);
+    if (!cov) return;
+    out.next_window_prior = waploc_detail::next_window_prior<N>(pb, x, *cov, out, config.fix_error_correlation_s);
 }
 
 // LM from every start; the lowest robust cost wins.
@@ -592,16 +543,9 @@ std::optional<double> ApLocator::position_bound_m(const Eigen::Vector3d& ap_true
     const Problem<4> pb = waploc_detail::build_problem<4>(in, config_, ap_true_enu_m.z());
     Problem<4>::Vec x = Problem<4>::Vec::Zero(pb.size());
     x.head<4>() << ap_true_enu_m.x(), ap_true_enu_m.y(), solution_.b0_m, solution_.b1_mps;
-    Problem<4>::Mat a;
-    Problem<4>::Vec g;
-    pb.normal(x, RobustLoss::None, a, g);
-    const auto ldlt = a.ldlt();
-    const auto d = ldlt.vectorD();
-    if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) {
-        return std::nullopt;
-    }
-    const Problem<4>::Mat cov = ldlt.solve(Problem<4>::Mat::Identity(a.rows(), a.cols()));
-    return std::sqrt(cov(0, 0) + cov(1, 1));
+    const auto cov = solution_covariance(pb, x, RobustLoss::None);
+    if (!cov) return std::nullopt;
+    return std::sqrt((*cov)(0, 0) + (*cov)(1, 1));
 }
 
 }  // namespace seampos::engine

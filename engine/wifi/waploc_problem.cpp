@@ -197,7 +197,7 @@ void add_joint_prior(Problem<N>& pb, const ApPositionPrior& prior, const ClockNo
         cov = t * cov * t.transpose();
         cov.block<2, 2>(k, k) += step.q_m2;
     }
-    pb.joint_info = cov.ldlt().solve(ApPriorMat::Identity(n, n));
+    pb.joint_info = information_from_covariance(cov);
 }
 
 // Each device's last reference epoch in the window, the latest devices first.
@@ -307,7 +307,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     if (in.prior && !carried_z && !pb.clock_carried) {
         const int k = (N == 5 && in.prior->three_d) ? 3 : 2;
         const Eigen::MatrixXd cov = in.prior->cov_m2.topLeftCorner(k, k);
-        const Eigen::MatrixXd info = cov.ldlt().solve(Eigen::MatrixXd::Identity(k, k));
+        const Eigen::MatrixXd info = information_from_covariance(cov);
         pb.prior_info.topLeftCorner(k, k) = info;
         for (int i = 0; i < k; ++i) pb.prior_mean(i) = in.prior->enu_m(i);
     }

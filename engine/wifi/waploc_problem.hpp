@@ -123,7 +123,7 @@ struct Problem {
             c(k, k) += std::max(a.col(k).squaredNorm() * (1.0 - r * r), 1e-6);
         }
         add_fix_error_correlation(a, c, true);
-        OffsetPrior out{c.ldlt().solve(RefMat::Identity(c.rows(), c.cols())), CarryMat::Zero(ref_count(), z_count())};
+        OffsetPrior out{information_from_covariance(c), CarryMat::Zero(ref_count(), z_count())};
         for (Eigen::Index k = 0; k < ref_count(); ++k) {
             const Ref& r = refs[static_cast<std::size_t>(k)];
             if (r.carry >= 0) out.b.template block<1, 3>(k, 3 * r.carry) = r.carry_rho * a.col(k).transpose();

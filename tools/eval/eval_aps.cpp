@@ -8,6 +8,7 @@
 #include <set>
 
 #include "engine/estimation/crlb.hpp"
+#include "hal/units.hpp"
 #include "tools/sim/ap_clock.hpp"
 #include "tools/sim/scenario.hpp"
 
@@ -15,7 +16,7 @@ namespace seampos::eval {
 
 namespace {
 
-constexpr double kC_mps = 299'792'458.0;
+constexpr double kC_mps = hal::kSpeedOfLightMps;
 constexpr double kC_m_per_ns = kC_mps * 1e-9;
 
 struct Stats {

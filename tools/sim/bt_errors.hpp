@@ -5,12 +5,13 @@
 
 #include <cstdint>
 
+#include "hal/units.hpp"
 #include "tools/sim/bt_spec.hpp"
 #include "tools/sim/random.hpp"
 
 namespace seampos::sim::bt {
 
-inline constexpr double kSpeedOfLightMps = 299'792'458.0;
+using hal::kSpeedOfLightMps;
 
 // Standard normal deviate by Box-Muller on the raw 64-bit draws, so every
 // platform gives the same numbers (std::normal_distribution does not promise that).

@@ -11,12 +11,13 @@
 #include "tools/sim/wifi_ftm.hpp"
 #include "tools/sim/scenario.hpp"
 #include "drivers/common/pcap_writer.hpp"
+#include "hal/units.hpp"
 
 namespace seampos::sim {
 
 namespace {
 
-constexpr double kSpeedOfLightMps = 299'792'458.0;
+using hal::kSpeedOfLightMps;
 // 802.11b DCF (IEEE 802.11-2020 Table 16-4, DSSS PHY): DIFS = SIFS + 2 slots.
 constexpr std::int64_t kDifsNs = 50'000;
 constexpr std::int64_t kSlotNs = 20'000;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/estimation/least_squares.hpp"
 #include "engine/wifi/waploc.hpp"
 
 namespace seampos::engine {
@@ -24,6 +25,8 @@ double rho(Loss loss, double u, const FtmLocatorConfig& c) { return robust_rho(l
 // The weighted robust least-squares problem over all references. The state
 // size is 2 + devices, so it is dynamic (a handful of columns).
 struct Problem {
+    using Vec = Eigen::VectorXd;
+    using Mat = Eigen::MatrixXd;
     struct Row {
         Eigen::Vector3d rx;
         Eigen::Matrix3d rx_cov;  // scaled by its range count and correlated fixes: one fix error counts once
@@ -113,55 +116,18 @@ Problem build(const std::vector<FtmReference>& refs, const FtmLocatorConfig& con
     return pb;
 }
 
-// Levenberg-Marquardt with Marquardt's diagonal scaling on one loss.
-int lm_stage(const Problem& pb, Loss loss, Eigen::VectorXd& x, bool& converged) {
-    double lambda = 1e-3;
-    converged = false;
-    int it = 0;
-    for (; it < pb.config->max_iterations && !converged; ++it) {
-        Eigen::MatrixXd a;
-        Eigen::VectorXd g;
-        pb.normal(x, loss, a, g);
-        const double c0 = pb.cost(x, loss);
-        bool accepted = false;
-        while (!accepted && lambda < 1e12) {
-            Eigen::MatrixXd damped = a;
-            damped.diagonal() += lambda * a.diagonal().cwiseMax(1e-12);
-            const Eigen::VectorXd step = damped.ldlt().solve(g);
-            if (!step.allFinite()) break;
-            const Eigen::VectorXd xn = x + step;
-            if (pb.cost(xn, loss) <= c0) {
-                x = xn;
-                accepted = true;
-                lambda = std::max(lambda / 10.0, 1e-12);
-                converged = step.head<2>().norm() < pb.config->tolerance_m;
-            } else {
-                lambda *= 10.0;
-            }
-        }
-        if (!accepted) converged = true;  // no descent left
-    }
-    return it;
-}
-
-// The convex loss first, the redescending Cauchy loss from its solution.
+// Huber, then Cauchy from its solution (robust_stages).
 FtmApSolution solve_from(const Problem& pb, const Eigen::Vector2d& start) {
     Eigen::VectorXd x = pb.prior_mean;
     x.head<2>() = start;
     FtmApSolution out;
-    bool converged = false;
-    out.iterations = lm_stage(pb, Loss::Huber, x, converged);
-    out.iterations += lm_stage(pb, Loss::Cauchy, x, converged);
-    out.converged = converged;
-    Eigen::MatrixXd a;
-    Eigen::VectorXd g;
-    pb.normal(x, Loss::Cauchy, a, g);
-    const auto ldlt = a.ldlt();
-    const auto d = ldlt.vectorD();
-    if (!x.allFinite() || ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) {
-        return out;
-    }
-    out.cov_state = ldlt.solve(Eigen::MatrixXd::Identity(pb.size(), pb.size()));
+    const LmResult lm =
+        robust_levenberg_marquardt(pb, Loss::Cauchy, x, {pb.config->max_iterations, pb.config->tolerance_m, 2});
+    out.iterations = lm.iterations;
+    out.converged = lm.converged;
+    const auto cov = solution_covariance(pb, x, Loss::Cauchy);
+    if (!x.allFinite() || !cov) return out;
+    out.cov_state = *cov;
     out.ap_enu_m = pb.ap(x);
     out.cov_enu_m2.topLeftCorner<2, 2>() = out.cov_state.topLeftCorner<2, 2>();
     out.cov_enu_m2(2, 2) = pb.config->assumed_up_sigma_m * pb.config->assumed_up_sigma_m;
@@ -397,11 +363,9 @@ std::optional<double> FtmLocator::position_bound_m(const Eigen::Vector3d& ap_tru
     x(0) = ap_true_enu_m.x();
     x(1) = ap_true_enu_m.y();
     const Eigen::MatrixXd a = pb.prior_info + correlated_information(refs_, pb, x, config_.fix_error_correlation_s);
-    const auto ldlt = a.ldlt();
-    const auto d = ldlt.vectorD();
-    if (ldlt.info() != Eigen::Success || d.minCoeff() <= 1e-12 * std::max(d.maxCoeff(), 1e-300)) return std::nullopt;
-    const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(pb.size(), pb.size()));
-    return std::sqrt(cov(0, 0) + cov(1, 1));
+    const auto cov = covariance_from_information(a);
+    if (!cov) return std::nullopt;
+    return std::sqrt((*cov)(0, 0) + (*cov)(1, 1));
 }
 
 }  // namespace seampos::engine

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "engine/time/clock_mapper.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace seampos::engine {
 namespace {
@@ -18,13 +19,8 @@ constexpr double kStep = 1e-3;
 TEST(ClockModel, TransitionJacobianMatchesNumerical) {
     const Eigen::Vector2d x{12345.678, -48'000.5};
     for (const double dt_s : {0.0, 0.25, 1.0, 37.5, -2.0}) {
-        Eigen::Matrix2d numeric;
-        for (int j = 0; j < 2; ++j) {
-            Eigen::Vector2d dx = Eigen::Vector2d::Zero();
-            dx(j) = kStep;
-            numeric.col(j) = (clock_model::transition(x + dx, dt_s) -
-                              clock_model::transition(x - dx, dt_s)) / (2.0 * kStep);
-        }
+        const Eigen::MatrixXd numeric = test::numerical_jacobian(
+            [&](const Eigen::Vector2d& s) { return clock_model::transition(s, dt_s); }, x, kStep);
         const Eigen::Matrix2d analytic = clock_model::transition_jacobian(dt_s);
         EXPECT_LT((numeric - analytic).cwiseAbs().maxCoeff(), 1e-6) << "dt " << dt_s;
         // And the transition is what the Jacobian says (it is linear).
@@ -34,13 +30,10 @@ TEST(ClockModel, TransitionJacobianMatchesNumerical) {
 
 TEST(ClockModel, MeasurementJacobianMatchesNumerical) {
     const Eigen::Vector2d x{-987.25, 51'000.0};
-    Eigen::RowVector2d numeric;
-    for (int j = 0; j < 2; ++j) {
-        Eigen::Vector2d dx = Eigen::Vector2d::Zero();
-        dx(j) = kStep;
-        numeric(j) = (clock_model::measurement(x + dx) - clock_model::measurement(x - dx)) / (2.0 * kStep);
-    }
-    EXPECT_LT((numeric - clock_model::measurement_jacobian()).cwiseAbs().maxCoeff(), 1e-9);
+    const Eigen::MatrixXd numeric =
+        test::numerical_jacobian([](const Eigen::Vector2d& s) { return clock_model::measurement(s); }, x, kStep);
+    ASSERT_EQ(numeric.rows(), 1);
+    EXPECT_LT((numeric - Eigen::MatrixXd(clock_model::measurement_jacobian())).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(ClockModel, ProcessNoiseIsSymmetricPositiveAndGrows) {

@@ -9,6 +9,7 @@
 
 #include "engine/wifi/ftm/ftm_locator.hpp"
 #include "engine/wifi/chain.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace seampos::engine {
 namespace {
@@ -61,13 +62,9 @@ TEST(FtmModel, JacobianMatchesNumericalDerivative) {
     const Eigen::Vector3d rx(-12.0, 5.0, 1.5);
     for (int k = 0; k < 2; ++k) {
         const Eigen::RowVectorXd j = ftm_model::jacobian(x, 3.0, rx, k);
-        for (int c = 0; c < 4; ++c) {
-            Eigen::VectorXd hi = x, lo = x;
-            hi(c) += 1e-6;
-            lo(c) -= 1e-6;
-            const double num = (ftm_model::range(hi, 3.0, rx, k) - ftm_model::range(lo, 3.0, rx, k)) / 2e-6;
-            EXPECT_NEAR(j(c), num, 1e-6) << "k " << k << " column " << c;
-        }
+        const Eigen::MatrixXd num = test::numerical_jacobian(
+            [&](const Eigen::VectorXd& s) { return ftm_model::range(s, 3.0, rx, k); }, x, 1e-6);
+        for (int c = 0; c < 4; ++c) EXPECT_NEAR(j(c), num(0, c), 1e-6) << "k " << k << " column " << c;
     }
 }
 

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "engine/wifi/sync.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace {
 
@@ -73,13 +74,9 @@ TEST(SyncModel, JacobianMatchesNumerical) {
     const Eigen::Vector2d x(12.5, 6000.0);
     const double range = 37.0;
     const Eigen::RowVector2d j = engine::sync_model::measurement_jacobian();
-    for (int k = 0; k < 2; ++k) {
-        Eigen::Vector2d d = Eigen::Vector2d::Zero();
-        d(k) = 1e-3;
-        const double num = (engine::sync_model::measurement(x + d, range) -
-                            engine::sync_model::measurement(x - d, range)) / 2e-3;
-        EXPECT_NEAR(j(k), num, 1e-6);
-    }
+    const Eigen::MatrixXd num = test::numerical_jacobian(
+        [&](const Eigen::Vector2d& s) { return engine::sync_model::measurement(s, range); }, x, 1e-3);
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(j(k), num(0, k), 1e-6);
     // The propagation term: 1 m is 3.3356 ns.
     EXPECT_NEAR(engine::sync_model::measurement(x, 1.0) - x(0), 3.33564, 1e-4);
     EXPECT_NEAR(engine::sync_model::measurement_variance(3.0, 4.0, 0.0), 25.0, 1e-12);

@@ -10,6 +10,7 @@
 
 #include "engine/wifi/sync.hpp"
 #include "engine/wifi/waploc.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace {
 
@@ -84,23 +85,15 @@ TEST(WaplocModel, JacobiansMatchNumerical) {
     const Eigen::Vector3d rx(-20.0, 15.0, 1.5);
     const double t = 3.7, up = 3.0, h = 1e-6;
     const Eigen::RowVector4d j = engine::waploc_model::jacobian(x, up, rx, t);
-    for (int k = 0; k < 4; ++k) {
-        Eigen::Vector4d d = Eigen::Vector4d::Zero();
-        d(k) = h;
-        const double num = (engine::waploc_model::pseudorange(x + d, up, rx, t) -
-                            engine::waploc_model::pseudorange(x - d, up, rx, t)) / (2 * h);
-        EXPECT_NEAR(j(k), num, 1e-6) << k;
-    }
+    const Eigen::MatrixXd num = test::numerical_jacobian(
+        [&](const Eigen::Vector4d& s) { return engine::waploc_model::pseudorange(s, up, rx, t); }, x, h);
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(j(k), num(0, k), 1e-6) << k;
     engine::waploc_model::State3 x3;
     x3 << 3.0, -4.0, 5.0, 120.0, 2700.0;
     const auto j3 = engine::waploc_model::jacobian3(x3, rx, t);
-    for (int k = 0; k < 5; ++k) {
-        engine::waploc_model::State3 d = engine::waploc_model::State3::Zero();
-        d(k) = h;
-        const double num = (engine::waploc_model::pseudorange3(x3 + d, rx, t) -
-                            engine::waploc_model::pseudorange3(x3 - d, rx, t)) / (2 * h);
-        EXPECT_NEAR(j3(k), num, 1e-6) << k;
-    }
+    const Eigen::MatrixXd num3 = test::numerical_jacobian(
+        [&](const engine::waploc_model::State3& s) { return engine::waploc_model::pseudorange3(s, rx, t); }, x3, h);
+    for (int k = 0; k < 5; ++k) EXPECT_NEAR(j3(k), num3(0, k), 1e-6) << k;
 }
 
 TEST(Waploc, ConvergesFromAPoorStart) {

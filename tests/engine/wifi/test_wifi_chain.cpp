@@ -11,6 +11,7 @@
 
 #include "engine/wifi/ap_tracker.hpp"
 #include "engine/wifi/chain.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace {
 
@@ -26,12 +27,10 @@ TEST(ApTrackerModel, JacobianMatchesNumerical) {
     const Eigen::Vector3d rx(-30.0, 25.0, 1.5);
     const double up = 3.0;
     const Eigen::RowVector4d j = engine::ap_tracker_model::jacobian(x, up, rx);
+    const Eigen::MatrixXd num = test::numerical_jacobian(
+        [&](const Eigen::Vector4d& s) { return engine::ap_tracker_model::pseudorange(s, up, rx); }, x, 1e-5);
     for (int k = 0; k < 4; ++k) {
-        Eigen::Vector4d d = Eigen::Vector4d::Zero();
-        d(k) = 1e-5;
-        const double num = (engine::ap_tracker_model::pseudorange(x + d, up, rx) -
-                            engine::ap_tracker_model::pseudorange(x - d, up, rx)) / 2e-5;
-        EXPECT_NEAR(j(k), num, 1e-7) << k;  // b1 enters through the transition, not here
+        EXPECT_NEAR(j(k), num(0, k), 1e-7) << k;  // b1 enters through the transition, not here
     }
     const Eigen::Matrix4d f = engine::ap_tracker_model::transition(2.0);
     EXPECT_DOUBLE_EQ(f(2, 3), 2.0);

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "engine/wifi/position.hpp"
+#include "support/numerical_jacobian.hpp"
 
 namespace {
 
@@ -36,13 +37,9 @@ TEST(WifiPositionModel, JacobianMatchesNumerical) {
     const Eigen::Vector3d ap(-20.0, 15.0, 3.0);
     for (bool bias : {false, true}) {
         const auto j = engine::wifi_position_model::jacobian(x, 1.5, ap, bias);
-        for (int k = 0; k < 3; ++k) {
-            Eigen::Vector3d d = Eigen::Vector3d::Zero();
-            d(k) = 1e-6;
-            const double num = (engine::wifi_position_model::range(x + d, 1.5, ap, bias) -
-                                engine::wifi_position_model::range(x - d, 1.5, ap, bias)) / 2e-6;
-            EXPECT_NEAR(j(k), num, 1e-6) << k << bias;
-        }
+        const Eigen::MatrixXd num = test::numerical_jacobian(
+            [&](const Eigen::Vector3d& s) { return engine::wifi_position_model::range(s, 1.5, ap, bias); }, x, 1e-6);
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(j(k), num(0, k), 1e-6) << k << bias;
     }
 }
 

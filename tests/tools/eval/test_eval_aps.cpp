@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "hal/units.hpp"
 #include "tools/eval/eval_aps.hpp"
 #include "tools/eval/eval_thesis.hpp"
 #include "tools/sim/scenario.hpp"
@@ -17,7 +18,7 @@ using eval::ApTruth;
 using nlohmann::json;
 
 constexpr std::int64_t kS = 1'000'000'000;
-constexpr double kC_m_per_ns = 0.299792458;
+constexpr double kC_m_per_ns = hal::kSpeedOfLightMps * 1e-9;
 
 ApSample sample(const std::string& dev, std::int64_t t_s, const std::string& bssid, double e, double n,
                 std::optional<double> bound) {

@@ -10,6 +10,7 @@
 
 #include "support/shared_data.hpp"
 #include "drivers/common/pcap_writer.hpp"
+#include "hal/units.hpp"
 #include "tools/sim/wifi_sim.hpp"
 #include "tools/sim/world.hpp"
 
@@ -210,7 +211,7 @@ TEST(WifiSim, ReceiveTimesAreGeometryPlusTheConfiguredTimeError) {
             ASSERT_EQ(b.tx_time_ns, ap.clock.read_ns(tx.t_tx_ns));
             EXPECT_EQ(b.tsf_us, static_cast<std::uint64_t>(*b.tx_time_ns / 1000));
             const double range_m = (ap.spec.position_m - sim.world.state(0, tx.t_tx_ns).position_m).norm();
-            const double t_rx = static_cast<double>(tx.t_tx_ns) + range_m / 0.299792458;
+            const double t_rx = static_cast<double>(tx.t_tx_ns) + range_m / (hal::kSpeedOfLightMps * 1e-9);
             const double err = static_cast<double>(static_cast<std::int64_t>(r.radiotap.timestamp) - sim.world.utc_ns(0)) - t_rx;
             sum2 += err * err;
         }
