@@ -1,6 +1,6 @@
 #include "engine/engine.hpp"
 
-#include <type_traits>
+#include <utility>
 
 namespace seampos::engine {
 
@@ -14,31 +14,23 @@ std::optional<Geodetic> geodetic_of(const hal::GnssFix& g) {
     return Geodetic{*g.lat_deg, *g.lon_deg, h};
 }
 
+MeasurementOutcome gnss_outcome(bool dated, bool fixed) {
+    if (dated && fixed) return MeasurementOutcome::Accepted;
+    if (fixed) return MeasurementOutcome::GnssWithoutTime;
+    if (dated) return MeasurementOutcome::GnssWithoutPosition;
+    return MeasurementOutcome::GnssWithoutTimeOrPosition;
+}
+
 }  // namespace
 
 Engine::Engine(EngineConfig config) : config_(config), gnss_fix_(config.gnss), arbiter_(config.wifi.gnss_fresh_s), wifi_(config.wifi) {
     if (config_.origin) frame_.emplace(*config_.origin);
 }
 
-std::optional<Fix> Engine::on_measurement(const hal::Measurement& m) {
+EngineOutput Engine::on_measurement(const hal::Measurement& m) {
     ++counters_.measurements;
-    return std::visit(
-        [this](const auto& meas) -> std::optional<Fix> {
-            using T = std::decay_t<decltype(meas)>;
-            if constexpr (std::is_same_v<T, hal::GnssFix>) {
-                return on_gnss(meas);
-            } else if constexpr (std::is_same_v<T, hal::PpsEdge>) {
-                clock_of(meas.device).on_pps(meas);
-                return std::nullopt;
-            } else if constexpr (std::is_same_v<T, hal::WifiBeacon>) {
-                return on_beacon(meas);
-            } else if constexpr (std::is_same_v<T, hal::WifiRange>) {
-                return arbitrate_wifi(wifi_.on_range(meas, clock_mapping(meas.device)));
-            } else {
-                return std::nullopt;  // sky and source events feed later modules
-            }
-        },
-        m);
+    // Resolves to one of the on() overloads; there is no generic one to fall into.
+    return std::visit([this](const auto& meas) { return on(meas); }, m);
 }
 
 ClockMapper& Engine::clock_of(const std::string& device) {
@@ -57,7 +49,8 @@ std::optional<ClockMapping> Engine::clock_mapping(const std::string& device) con
     return m != nullptr ? m->mapping() : std::nullopt;
 }
 
-std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
+EngineOutput Engine::on(const hal::GnssFix& g) {
+    EngineOutput out;
     // The epoch's time feeds the clock whether or not it has a position: a
     // receiver without a fix still labels its PPS edges.
     if (g.t_utc) {
@@ -65,76 +58,86 @@ std::optional<Fix> Engine::on_gnss(const hal::GnssFix& g) {
     } else {
         ++counters_.gnss_without_time;
     }
+    auto fix = gnss_fix(g);
+    out.outcome = gnss_outcome(g.t_utc.has_value(), fix.has_value());
+    if (!fix) return out;
+    ++counters_.fixes;
+    arbiter_.note_gnss(*fix);
+    out.candidates.push_back(*fix);
+    publish_fix(*fix, out);
+    share_observations(fix->device, wifi_.on_gnss_fix(*fix, *frame_), out);
+    out.published = std::move(fix);
+    return out;
+}
+
+// The epoch's position as a Fix in the local frame, anchoring the frame first when needed.
+std::optional<Fix> Engine::gnss_fix(const hal::GnssFix& g) {
     if (!frame_) {
         // The first usable fix anchors the local frame (DESIGN: "or the first good fix").
         if (auto origin = geodetic_of(g)) frame_.emplace(*origin);
     }
-    if (!frame_) {
-        ++counters_.gnss_without_position;
-        return std::nullopt;
-    }
-    auto fix = gnss_fix_.from_gnss(g, *frame_);
-    if (!fix) {
-        ++counters_.gnss_without_position;
-        return std::nullopt;
-    }
-    ++counters_.fixes;
-    arbiter_.note_gnss(*fix);
-    keep_module_fix(*fix);
-    publish_fix(*fix);
-    share_observations(fix->device, wifi_.on_gnss_fix(*fix, *frame_));
+    auto fix = frame_ ? gnss_fix_.from_gnss(g, *frame_) : std::nullopt;
+    if (!fix) ++counters_.gnss_without_position;
     return fix;
 }
 
-std::optional<Fix> Engine::on_beacon(const hal::WifiBeacon& b) {
-    return arbitrate_wifi(wifi_.on_beacon(b, clock_mapping(b.device), frame_));
-}
-
-// WiFi's candidate (beacon TOA or FTM) goes to the arbiter (engine/core/arbiter.hpp).
-std::optional<Fix> Engine::arbitrate_wifi(WifiOutput out) {
-    if (!out.fix) return std::nullopt;
-    keep_module_fix(*out.fix);
-    if (!arbiter_.publishes(*out.fix)) return std::nullopt;
-    ++counters_.fixes;
-    ++counters_.wifi_fixes;
-    return out.fix;
-}
-
-void Engine::share_observations(const std::string& device, std::vector<PeerApObservation> observations) {
-    if (peer_link_ == nullptr) return;
-    for (auto& o : observations) {
-        PeerMessage m;
-        m.sender = device;
-        m.sequence = ++peer_sequence_;
-        m.body = std::move(o);
-        peer_link_->publish(m);
-        ++counters_.peer_sent;
-    }
-}
-
-// Bounded: a caller that never takes them (the daemon) must not grow memory.
-void Engine::keep_module_fix(const Fix& fix) {
-    constexpr std::size_t kMaxKept = 1024;
-    if (module_fixes_.size() >= kMaxKept) module_fixes_.erase(module_fixes_.begin());
-    module_fixes_.push_back(fix);
-}
-
-std::vector<Fix> Engine::take_module_fixes() {
-    std::vector<Fix> out;
-    out.swap(module_fixes_);
+EngineOutput Engine::on(const hal::PpsEdge& edge) {
+    EngineOutput out;
+    out.outcome = clock_of(edge.device).on_pps(edge);
     return out;
 }
 
-void Engine::publish_fix(const Fix& fix) {
+EngineOutput Engine::on(const hal::WifiBeacon& b) {
+    return arbitrate_wifi(wifi_.on_beacon(b, clock_mapping(b.device), frame_), MeasurementOutcome::BeaconNotUsed);
+}
+
+EngineOutput Engine::on(const hal::WifiRange& r) {
+    return arbitrate_wifi(wifi_.on_range(r, clock_mapping(r.device)), MeasurementOutcome::RangeNotUsed);
+}
+
+// The sky feeds the SILS geometry, source events the daemon, IMU samples
+// UNILS; until those modules land the engine only says so.
+EngineOutput Engine::on(const hal::GnssSky&) { return {}; }
+EngineOutput Engine::on(const hal::SourceEvent&) { return {}; }
+EngineOutput Engine::on(const hal::ImuSample&) { return {}; }
+
+// WiFi's candidate (beacon TOA or FTM) goes to the arbiter (engine/core/arbiter.hpp).
+EngineOutput Engine::arbitrate_wifi(WifiOutput wifi, MeasurementOutcome not_used) {
+    EngineOutput out;
+    out.outcome = wifi.used ? MeasurementOutcome::Accepted : not_used;
+    if (!wifi.fix) return out;
+    out.candidates.push_back(*wifi.fix);
+    if (!arbiter_.publishes(*wifi.fix)) return out;
+    ++counters_.fixes;
+    ++counters_.wifi_fixes;
+    out.published = std::move(wifi.fix);
+    return out;
+}
+
+void Engine::send(PeerMessage message, EngineOutput& out) {
+    message.sequence = ++peer_sequence_;
+    out.peer_messages.push_back(std::move(message));
+    ++counters_.peer_sent;
+}
+
+void Engine::share_observations(const std::string& device, std::vector<PeerApObservation> observations,
+                                EngineOutput& out) {
+    for (auto& o : observations) {
+        PeerMessage m;
+        m.sender = device;
+        m.body = std::move(o);
+        send(std::move(m), out);
+    }
+}
+
+void Engine::publish_fix(const Fix& fix, EngineOutput& out) {
     // Peers need a dated fix: without UTC they cannot relate it to their own time.
-    if (peer_link_ == nullptr || !fix.t_utc) return;
+    if (!fix.t_utc) return;
     PeerMessage m;
     m.sender = fix.device;
-    m.sequence = ++peer_sequence_;
     m.body = PeerGnssFix{*fix.t_utc, fix.lat_deg, fix.lon_deg,
                          fix.alt_hae_m.value_or(frame_ ? frame_->origin().h_m : 0.0), fix.cov_enu_m2};
-    peer_link_->publish(m);
-    ++counters_.peer_sent;
+    send(std::move(m), out);
 }
 
 void Engine::on_peer_message(const PeerMessage& message) {

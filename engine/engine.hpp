@@ -1,6 +1,6 @@
-// Top of the pure engine: measurements in, fixes out. Deterministic: the same
-// measurement sequence gives the same fixes and clock mappings, bit for bit.
-// No I/O, no clocks.
+// Top of the pure engine: measurements in, one EngineOutput out per measurement
+// (engine/core/output.hpp). Deterministic: the same measurement sequence gives
+// the same outputs and clock mappings, bit for bit. No I/O, no clocks.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +13,7 @@
 #include "engine/core/fix.hpp"
 #include "engine/core/frame.hpp"
 #include "engine/core/gnss_fix.hpp"
+#include "engine/core/output.hpp"
 #include "engine/core/peer.hpp"
 #include "engine/time/clock_mapper.hpp"
 #include "engine/wifi/chain.hpp"
@@ -34,7 +35,7 @@ struct EngineCounters {
     std::uint64_t fixes = 0;
     std::uint64_t gnss_without_position = 0;  // epochs with no usable lat/lon (no fix)
     std::uint64_t gnss_without_time = 0;      // epochs without a dated UTC time: mapper not fed
-    std::uint64_t peer_sent = 0;              // messages published on the peer link
+    std::uint64_t peer_sent = 0;              // peer messages put in the outputs
     std::uint64_t peer_received = 0;          // accepted peer messages
     std::uint64_t peer_dropped = 0;           // unknown version or a sequence already seen (replay)
     std::uint64_t wifi_fixes = 0;             // published fixes with source wifi
@@ -43,8 +44,8 @@ struct EngineCounters {
 class Engine final : public PeerReceiver {
 public:
     explicit Engine(EngineConfig config);
-    // Returns the fix this measurement produced, if any.
-    std::optional<Fix> on_measurement(const hal::Measurement& m);
+    // The published fix, every candidate, the peer messages and the outcome of m.
+    EngineOutput on_measurement(const hal::Measurement& m);
     const std::optional<LocalFrame>& frame() const { return frame_; }
     const EngineCounters& counters() const { return counters_; }
 
@@ -56,30 +57,34 @@ public:
     // Every device's mapper, ordered by device id.
     const std::map<std::string, ClockMapper>& clocks() const { return clocks_; }
 
-    // Peer link (engine/core/peer.hpp): each GNSS fix the engine makes is published
-    // on `link` (nullptr: none). The link must outlive the engine or be reset.
-    void set_peer_link(PeerLink* link) { peer_link_ = link; }
-    // A peer's message, from the link. Keeps the newest GNSS fix of each peer.
+    // A peer's message, from the link (what the peer's EngineOutput::peer_messages
+    // held). Keeps the newest GNSS fix of each peer.
     void on_peer_message(const PeerMessage& message) override;
     // The WiFi module: AP map, per-AP sync and locator, counters.
     const WifiChain& wifi() const { return wifi_; }
     // A stored AP (the daemon's map at start-up); see WifiChain::load_ap.
     void load_ap(const StoredAp& stored) { wifi_.load_ap(stored); }
-    // Every fix any module produced since the last call, published or not, in
-    // order (eval scores each module; on_measurement returns the published one).
-    std::vector<Fix> take_module_fixes();
 
     // The latest GNSS fix of every peer heard from, by sender id.
     const std::map<std::string, PeerGnssFix>& peer_fixes() const { return peer_fixes_; }
 
 private:
-    void publish_fix(const Fix& fix);
+    // One handler per hal::Measurement alternative and no catch-all: a new
+    // measurement type fails to compile in on_measurement until it is handled.
+    EngineOutput on(const hal::GnssFix& g);
+    EngineOutput on(const hal::GnssSky& sky);
+    EngineOutput on(const hal::PpsEdge& edge);
+    EngineOutput on(const hal::SourceEvent& event);
+    EngineOutput on(const hal::ImuSample& imu);
+    EngineOutput on(const hal::WifiBeacon& b);
+    EngineOutput on(const hal::WifiRange& r);
 
-    std::optional<Fix> on_gnss(const hal::GnssFix& g);
-    std::optional<Fix> on_beacon(const hal::WifiBeacon& b);
-    std::optional<Fix> arbitrate_wifi(WifiOutput out);
-    void keep_module_fix(const Fix& fix);
-    void share_observations(const std::string& device, std::vector<PeerApObservation> observations);
+    std::optional<Fix> gnss_fix(const hal::GnssFix& g);
+    EngineOutput arbitrate_wifi(WifiOutput wifi, MeasurementOutcome not_used);
+    void publish_fix(const Fix& fix, EngineOutput& out);
+    void share_observations(const std::string& device, std::vector<PeerApObservation> observations,
+                            EngineOutput& out);
+    void send(PeerMessage message, EngineOutput& out);
     ClockMapper& clock_of(const std::string& device);
 
     EngineConfig config_;
@@ -88,12 +93,10 @@ private:
     Arbiter arbiter_;
     EngineCounters counters_;
     std::map<std::string, ClockMapper> clocks_;
-    PeerLink* peer_link_ = nullptr;
     std::uint64_t peer_sequence_ = 0;
     std::map<std::string, std::uint64_t> peer_last_sequence_;  // by sender
     std::map<std::string, PeerGnssFix> peer_fixes_;
     WifiChain wifi_;
-    std::vector<Fix> module_fixes_;
 };
 
 }  // namespace seampos::engine

@@ -62,11 +62,10 @@ std::vector<std::pair<std::string, std::uint64_t>> wifi_counters(const engine::W
             {"clock_carries_dropped", w.clock_carries_dropped}};
 }
 
-// An edge the mapper kept (not dropped as doubled, out of order, implausible or gated).
-bool edge_accepted(const engine::ClockCounters& before, const engine::ClockCounters& after) {
-    return after.edges_doubled == before.edges_doubled &&
-           after.edges_out_of_order == before.edges_out_of_order &&
-           after.rejected == before.rejected && after.gated == before.gated;
+// An edge the mapper kept: used, or held for an NMEA time to name (not dropped
+// as doubled, out of order, implausible or gated).
+bool edge_kept(engine::MeasurementOutcome outcome) {
+    return outcome == engine::MeasurementOutcome::Accepted || outcome == engine::MeasurementOutcome::PpsUnlabelled;
 }
 
 }  // namespace
@@ -345,15 +344,12 @@ void Daemon::on_measurement(const hal::Measurement& m) {
     if (const auto* g = std::get_if<hal::GnssFix>(&m); g != nullptr && !devices_.count(g->device)) {
         add_device(g->device, "nmea");
     }
+    // The daemon has no peer link yet: the output's peer messages are dropped.
+    const engine::EngineOutput out = engine_->on_measurement(m);
+    const std::optional<engine::Fix>& fix = out.published;
     if (const auto* edge = std::get_if<hal::PpsEdge>(&m)) {
-        const engine::ClockMapper* mapper = engine_->clock(edge->device);
-        const engine::ClockCounters before = mapper != nullptr ? mapper->counters() : engine::ClockCounters{};
-        engine_->on_measurement(m);
-        publish_pps(*edge, before);
-        return;
-    }
-    const std::optional<engine::Fix> fix = engine_->on_measurement(m);
-    if (const auto* g = std::get_if<hal::GnssFix>(&m)) {
+        publish_pps(*edge, out.outcome);
+    } else if (const auto* g = std::get_if<hal::GnssFix>(&m)) {
         publish_epoch(*g, fix);
     } else if (fix) {
         // A fix from another module (WiFi, from a beacon): the same TPV as GNSS,
@@ -374,9 +370,9 @@ void Daemon::publish_tpv(const engine::Fix& fix) {
 // gpsd's PPS: the UTC second the edge marks, with the edge's device time. Only
 // once the mapper has labelled edges (PPS quality); an NMEA-quality guess of
 // the second would be a claim to nanoseconds that the mapping does not have.
-void Daemon::publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& before) {
+void Daemon::publish_pps(const hal::PpsEdge& edge, engine::MeasurementOutcome outcome) {
     const engine::ClockMapper* mapper = engine_->clock(edge.device);
-    if (mapper == nullptr || !edge_accepted(before, mapper->counters())) return;
+    if (mapper == nullptr || !edge_kept(outcome)) return;
     const auto mapping = mapper->mapping();
     if (!mapping || mapping->quality != engine::TimeQuality::Pps) return;
     const std::int64_t utc_ns = hal::to_ns(mapping->to_utc(edge.t_assert));

@@ -66,7 +66,7 @@ private:
     bool should_exit(hal::MonoTime now);
     void shutdown();
     void add_device(const std::string& id, const std::string& driver);
-    void publish_pps(const hal::PpsEdge& edge, const engine::ClockCounters& before);
+    void publish_pps(const hal::PpsEdge& edge, engine::MeasurementOutcome outcome);
     void publish_epoch(const hal::GnssFix& g, const std::optional<engine::Fix>& fix);
     void publish_tpv(const engine::Fix& fix);
     std::optional<protocol::ApMapStatus> ap_map_status() const;

@@ -1,8 +1,9 @@
 // The peer link between cooperating devices (DESIGN.md "Peer link"): what one
-// device's engine tells the others, and the two ends an engine talks through.
-// The evaluator links engines in process (tools/eval/eval_peer_bus.hpp); the
-// daemon's UDP multicast link implements the same interface. Plain data here:
-// transports own framing, authentication and timeouts.
+// device's engine tells the others. The engine returns the messages to send in
+// its output (engine/core/output.hpp) and takes a peer's through PeerReceiver;
+// it never calls a transport itself. The evaluator links engines in process
+// (tools/eval/eval_peer_bus.hpp); the daemon's UDP multicast link will do the
+// same. Plain data here: transports own framing, authentication and timeouts.
 #pragma once
 
 #include <Eigen/Core>
@@ -52,13 +53,6 @@ struct PeerMessage {
     std::string sender;          // the sending device's id
     std::uint64_t sequence = 0;  // per sender, from 1, strictly increasing (replay guard)
     std::variant<PeerGnssFix, PeerApObservation> body;
-};
-
-// The sending end: an engine publishes what its peers should know.
-class PeerLink {
-public:
-    virtual ~PeerLink() = default;
-    virtual void publish(const PeerMessage& message) = 0;
 };
 
 // The receiving end: the link delivers every other device's messages here.

@@ -134,16 +134,17 @@ void ClockMapper::reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double
     consecutive_gated_ = 0;
 }
 
-void ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
+// False when the edge was gated.
+bool ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
     if (mode_ != Mode::Pps) {
         start_pps(t_ns, label_s);
-        return;
+        return true;
     }
     predict_to(t_ns);
     const double r = config_.pps_sigma_ns * config_.pps_sigma_ns;
     if (update(innovation_ns(label_s * kNs), r)) {
         consecutive_gated_ = 0;
-        return;
+        return true;
     }
     // A gated edge is forgotten, so a spurious edge cannot make the next good one "doubled".
     if (!edges_.empty() && edges_.back().t_ns == t_ns) edges_.pop_back();
@@ -155,6 +156,7 @@ void ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
         consecutive_gated_ = 0;
         edges_.clear();
     }
+    return false;
 }
 
 void ClockMapper::apply_step(std::int64_t t_ns, std::int64_t step_s) {
@@ -202,23 +204,23 @@ ClockMapper::Edge* ClockMapper::edge_named_by(std::int64_t t_rx_ns) {
     return nullptr;
 }
 
-void ClockMapper::on_pps(const hal::PpsEdge& edge) {
+MeasurementOutcome ClockMapper::on_pps(const hal::PpsEdge& edge) {
     const std::int64_t t_ns = hal::to_ns(edge.t_assert);
     ++counters_.edges;
     if (!plausible_mono(t_ns)) {
         ++counters_.rejected;
-        return;
+        return MeasurementOutcome::PpsImplausible;
     }
     if (!edges_.empty() || t_prev_edge_ns_) {
         const std::int64_t last_ns = edges_.empty() ? *t_prev_edge_ns_ : edges_.back().t_ns;
         const std::int64_t dt_ns = t_ns - last_ns;
         if (dt_ns < 0) {
             ++counters_.edges_out_of_order;
-            return;
+            return MeasurementOutcome::PpsOutOfOrder;
         }
         if (dt_ns < kDoubledBelowNs) {
             ++counters_.edges_doubled;
-            return;
+            return MeasurementOutcome::PpsDoubled;
         }
     }
     count_missing(t_ns);
@@ -241,7 +243,8 @@ void ClockMapper::on_pps(const hal::PpsEdge& edge) {
     } else if (claimed) {
         e.label_s = claimed;
     }
-    if (e.label_s) pps_update(t_ns, *e.label_s);
+    if (!e.label_s) return MeasurementOutcome::PpsUnlabelled;
+    return pps_update(t_ns, *e.label_s) ? MeasurementOutcome::Accepted : MeasurementOutcome::PpsGated;
 }
 
 // Whole seconds between this edge and the previous one (gated ones included),

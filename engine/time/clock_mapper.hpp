@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "engine/core/clock_mapping.hpp"
+#include "engine/core/output.hpp"
 #include "engine/estimation/clock_model.hpp"
 #include "hal/measurement.hpp"
 #include "hal/time.hpp"
@@ -66,7 +67,10 @@ class ClockMapper {
 public:
     explicit ClockMapper(ClockMapperConfig config = {});
 
-    void on_pps(const hal::PpsEdge& edge);
+    // Accepted when the edge updated the mapping; PpsUnlabelled when it is kept
+    // for an NMEA time to name; otherwise why it was dropped. The engine hands
+    // this on in its output, so callers need not compare counters.
+    MeasurementOutcome on_pps(const hal::PpsEdge& edge);
     // t_utc_of_epoch: the time the NMEA epoch names (received some latency later, at t_rx).
     void on_gnss_time(hal::MonoTime t_rx, hal::UtcTime t_utc_of_epoch);
 
@@ -92,7 +96,7 @@ private:
     void fold_offset();
     void start_pps(std::int64_t t_ns, std::int64_t label_s);
     void reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns, Mode mode);
-    void pps_update(std::int64_t t_ns, std::int64_t label_s);
+    bool pps_update(std::int64_t t_ns, std::int64_t label_s);
     void init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns);
     void nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns);
     void count_missing(std::int64_t t_ns);

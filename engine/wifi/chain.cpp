@@ -191,6 +191,7 @@ WifiOutput WifiChain::on_beacon(const hal::WifiBeacon& beacon, const std::option
         ++counters_.beacons_unmapped;
         return out;
     }
+    out.used = true;
     rec.last_heard_utc = timing->t_rx_utc;
     DeviceState& dev = devices_[beacon.device];
     remember_range(beacon.bssid, dev, *timing, common_clock);

@@ -209,6 +209,7 @@ struct FtmCounters {
 
 // What a beacon gives back to the engine.
 struct WifiOutput {
+    bool used = false;                               // timed and kept (the engine's outcome)
     std::optional<Fix> fix;                          // a WiFi position candidate
 };
 

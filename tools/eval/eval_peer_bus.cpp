@@ -1,22 +1,25 @@
 #include "tools/eval/eval_peer_bus.hpp"
 
+#include <utility>
+
 namespace seampos::eval {
 
-engine::PeerLink& InProcessPeerBus::attach(engine::PeerReceiver& receiver) {
-    endpoints_.push_back(std::make_unique<Endpoint>(*this, receivers_.size()));
+std::size_t InProcessPeerBus::attach(engine::PeerReceiver& receiver) {
     receivers_.push_back(&receiver);
-    return *endpoints_.back();
+    return receivers_.size() - 1;
 }
 
-void InProcessPeerBus::Endpoint::publish(const engine::PeerMessage& message) {
-    bus_.queue_.push_back({index_, message});
-    ++bus_.published_;
+void InProcessPeerBus::send(std::size_t from, std::vector<engine::PeerMessage> messages) {
+    for (auto& m : messages) {
+        queue_.push_back({from, std::move(m)});
+        ++published_;
+    }
 }
 
 std::size_t InProcessPeerBus::deliver() {
     std::size_t n = 0;
-    // A receiver may publish while handling a message; that goes to the back of
-    // the queue and out in this same call, in order.
+    // A receiver's reply (sent while handling a message) goes to the back of the
+    // queue and out in this same call, in order.
     while (!queue_.empty()) {
         const Queued q = std::move(queue_.front());
         queue_.pop_front();

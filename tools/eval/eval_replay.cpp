@@ -48,6 +48,7 @@ struct Device {
     Buffer buffer;
     std::unique_ptr<drivers::replay::ReplaySource> source;
     std::unique_ptr<engine::Engine> engine;
+    std::size_t peer_endpoint = 0;  // on the recording's InProcessPeerBus
     std::int64_t offset_ns = 0;  // added to device time to order devices against each other
     std::optional<hal::GnssSky> geometry;
     struct Beacon {
@@ -200,7 +201,10 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
     }
 }
 
-void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options) {
+// Runs one measurement through its device's engine; its peer messages are
+// queued on `bus` for the caller to deliver once this measurement is done.
+void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOptions& options,
+            InProcessPeerBus& bus) {
     const std::int64_t t = measurement_mono_ns(m);
     if (!run.first_mono_ns) run.first_mono_ns = t;
     run.last_mono_ns = t;
@@ -211,11 +215,10 @@ void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOp
     } else if (const auto* r = std::get_if<hal::WifiRange>(&m)) {
         note_heard(hal::to_ns(r->t), {bssid_text(r->bssid), std::nullopt, true, std::nullopt}, d);
     }
-    auto fix = d.engine->on_measurement(m);
-    auto modules = d.engine->take_module_fixes();
-    if (modules.empty() && fix) modules.push_back(*fix);
-    for (auto& f : modules) run.module_fixes.push_back(dated(std::move(f), d));
-    if (fix) run.fixes.push_back(dated(std::move(*fix), d));
+    engine::EngineOutput out = d.engine->on_measurement(m);
+    for (auto& f : out.candidates) run.module_fixes.push_back(dated(std::move(f), d));
+    if (out.published) run.fixes.push_back(dated(std::move(*out.published), d));
+    bus.send(d.peer_endpoint, std::move(out.peer_messages));
     sample_aps(m, d, run, options);
 }
 
@@ -261,7 +264,7 @@ ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest&
                 devices[i].engine->load_ap(stored_ap(ap, frame, options.known_ap_sigma_m));
             }
         }
-        devices[i].engine->set_peer_link(&bus.attach(*devices[i].engine));
+        devices[i].peer_endpoint = bus.attach(*devices[i].engine);
         devices[i].source->start(hal::MonoTime{});
         run.devices.push_back(DeviceRun{});
         run.devices.back().id = manifest.devices[i].id;
@@ -282,7 +285,7 @@ ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest&
         heads.pop();
         const hal::Measurement m = std::move(devices[i].buffer.queue.front());
         devices[i].buffer.queue.pop_front();
-        record(m, devices[i], run.devices[i], options);
+        record(m, devices[i], run.devices[i], options, bus);
         bus.deliver();
         push_head(i);
     }

@@ -30,10 +30,9 @@ struct FixRecord {
 
 struct DeviceRun {
     std::string id;
-    std::vector<FixRecord> fixes;          // published (on_measurement's return)
-    // Every module's fixes (Engine::take_module_fixes after each measurement);
-    // an engine that reports none for a measurement that published a fix
-    // contributes the published one, so by_module never loses a module.
+    std::vector<FixRecord> fixes;          // published (EngineOutput::published)
+    // Every module's fixes (EngineOutput::candidates of each measurement); the
+    // published one is among them, so by_module never loses a module.
     std::vector<FixRecord> module_fixes;
     std::vector<ApSample> ap_samples;      // located APs at each whole UTC second
     // Every AP whose locator holds a solved position at each whole UTC second,

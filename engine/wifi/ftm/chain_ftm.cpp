@@ -58,6 +58,7 @@ WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<
         return out;
     }
     ++ftm_counters_.ranges_used;
+    out.used = true;
     const hal::UtcTime t_utc = mapping->to_utc(range.t);
     const FtmRange r{range.bssid, range.t, hal::to_ns(t_utc), range.range_m,
                      std::max(range.range_var_m2, kMinRangeVarM2)};

@@ -1,3 +1,3 @@
-add_executable(test_engine test_frame.cpp test_gnss_fix.cpp test_error_figures.cpp test_engine.cpp)
+add_executable(test_engine test_frame.cpp test_gnss_fix.cpp test_error_figures.cpp test_engine.cpp test_engine_output.cpp)
 target_link_libraries(test_engine PRIVATE seampos_engine seampos_test_support seampos_warnings)
 gtest_discover_tests(test_engine PROPERTIES LABELS unit)

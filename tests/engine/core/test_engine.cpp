@@ -37,7 +37,7 @@ TEST(Engine, FirstGoodFixAnchorsTheFrame) {
     engine::Engine e({});
     std::optional<engine::Fix> first;
     for (const auto& m : walk(1)) {
-        auto f = e.on_measurement(m);
+        auto f = e.on_measurement(m).published;
         if (f && !first) first = f;
     }
     ASSERT_TRUE(first);
@@ -53,7 +53,7 @@ TEST(Engine, ConfiguredOriginIsUsed) {
     engine::Engine e(config);
     std::optional<engine::Fix> last;
     for (const auto& m : walk(2)) {
-        if (auto f = e.on_measurement(m)) last = f;
+        if (auto f = e.on_measurement(m).published) last = f;
     }
     ASSERT_TRUE(last);
     EXPECT_NEAR(last->enu_m.y(), 49 * 1.113, 1.0);
@@ -64,7 +64,7 @@ TEST(Engine, IsDeterministicBitForBit) {
         engine::Engine e({});
         std::vector<double> values;
         for (const auto& m : walk(3)) {
-            if (auto f = e.on_measurement(m)) {
+            if (auto f = e.on_measurement(m).published) {
                 values.insert(values.end(), f->enu_m.data(), f->enu_m.data() + 3);
                 values.insert(values.end(), f->cov_enu_m2.data(), f->cov_enu_m2.data() + 9);
             }

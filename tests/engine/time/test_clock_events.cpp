@@ -212,12 +212,14 @@ TEST(ClockMapperEvents, ImplausibleAndOutOfOrderInputIsDroppedAndCounted) {
     mapper.on_gnss_time(hal::mono_from_ns(-5), hal::utc_from_ns(utc));
     mapper.on_gnss_time(hal::mono_from_ns(1'000'000'000), hal::utc_from_ns(std::numeric_limits<std::int64_t>::max()));
     mapper.on_gnss_time(hal::mono_from_ns(1'000'000'000), hal::utc_from_ns(std::numeric_limits<std::int64_t>::min()));
-    mapper.on_pps({"x", hal::mono_from_ns(std::numeric_limits<std::int64_t>::max()), 0});
+    EXPECT_EQ(mapper.on_pps({"x", hal::mono_from_ns(std::numeric_limits<std::int64_t>::max()), 0}),
+              MeasurementOutcome::PpsImplausible);
     EXPECT_EQ(mapper.counters().rejected, 4U);
     EXPECT_FALSE(mapper.mapping());
 
-    mapper.on_pps({"x", hal::mono_from_ns(10'000'000'000), 0});
-    mapper.on_pps({"x", hal::mono_from_ns(9'000'000'000), 0});
+    // Kept until the NMEA time below names it.
+    EXPECT_EQ(mapper.on_pps({"x", hal::mono_from_ns(10'000'000'000), 0}), MeasurementOutcome::PpsUnlabelled);
+    EXPECT_EQ(mapper.on_pps({"x", hal::mono_from_ns(9'000'000'000), 0}), MeasurementOutcome::PpsOutOfOrder);
     EXPECT_EQ(mapper.counters().edges_out_of_order, 1U);
     mapper.on_gnss_time(hal::mono_from_ns(10'100'000'000), hal::utc_from_ns(utc));
     const auto m = mapper.mapping();

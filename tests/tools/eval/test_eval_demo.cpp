@@ -139,24 +139,30 @@ struct Spy final : engine::PeerReceiver {
 TEST(EvalPeers, BusDeliversToEveryoneButTheSenderInOrder) {
     eval::InProcessPeerBus bus;
     Spy a, b, c;
-    auto& la = bus.attach(a);
+    const std::size_t la = bus.attach(a);
     bus.attach(b);
-    auto& lc = bus.attach(c);
+    const std::size_t lc = bus.attach(c);
     engine::PeerMessage m;
     m.sender = "a";
     m.sequence = 1;
-    la.publish(m);
+    engine::PeerMessage m2 = m;
+    m2.sequence = 2;
+    bus.send(la, {m, m2});
     m.sender = "c";
-    lc.publish(m);
+    bus.send(lc, {m});
     EXPECT_TRUE(b.got.empty());  // nothing before deliver()
-    EXPECT_EQ(bus.deliver(), 4u);
-    ASSERT_EQ(b.got.size(), 2u);
+    EXPECT_EQ(bus.published(), 3u);
+    EXPECT_EQ(bus.deliver(), 6u);
+    ASSERT_EQ(b.got.size(), 3u);
     EXPECT_EQ(b.got[0].sender, "a");
-    EXPECT_EQ(b.got[1].sender, "c");
+    EXPECT_EQ(b.got[0].sequence, 1u);
+    EXPECT_EQ(b.got[1].sequence, 2u);
+    EXPECT_EQ(b.got[2].sender, "c");
     ASSERT_EQ(a.got.size(), 1u);
     EXPECT_EQ(a.got[0].sender, "c");
-    ASSERT_EQ(c.got.size(), 1u);
+    ASSERT_EQ(c.got.size(), 2u);
     EXPECT_EQ(c.got[0].sender, "a");
+    EXPECT_EQ(bus.deliver(), 0u);  // each message goes out once
 }
 
 TEST(EvalPeers, EngineKeepsTheNewestPeerFixAndDropsReplays) {
