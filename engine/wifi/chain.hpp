@@ -226,6 +226,7 @@ inline hal::CounterList list_counters(const FtmCounters& c) {
 
 // What a beacon gives back to the engine.
 struct WifiOutput {
+    bool used = false;                               // timed and kept (the engine's outcome)
     std::optional<Fix> fix;                          // a WiFi position candidate
 };
 
