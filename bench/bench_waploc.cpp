@@ -24,7 +24,7 @@ void BM_SyncBeacon(benchmark::State& state) {
     for (auto _ : state) {
         t += 102'400'000;
         b.t_rx_utc = hal::utc_from_ns(t + 67);
-        b.t_tx_ap_ns = t - kThetaNs - (t - kUtc0Ns) / 166'667;  // 6 ppm
+        b.t_tx_ap = hal::ap_tsf_from_ns(t - kThetaNs - (t - kUtc0Ns) / 166'667);  // 6 ppm
         benchmark::DoNotOptimize(sync.on_beacon(b));
     }
 }
@@ -38,7 +38,7 @@ public:
         engine::ApObservation o;
         o.device = "sp1";
         const std::int64_t tn = kUtc0Ns + std::llround(t_s_ * 1e9);
-        o.t_tx_ap_ns = tn - kThetaNs - std::llround(9000.0 * t_s_);
+        o.t_tx_ap = hal::ap_tsf_from_ns(tn - kThetaNs - std::llround(9000.0 * t_s_));
         const double tof_ns = (rx_m - ap_m_).norm() / engine::kSpeedOfLightMps * 1e9;
         o.t_rx_utc = hal::utc_from_ns(tn + std::llround(tof_ns + noise_ns_(rng_)));
         o.t_rx_sigma_ns = 6.0;

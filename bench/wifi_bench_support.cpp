@@ -150,7 +150,7 @@ engine::ApSolveInput make_solve_input(const engine::ApLocatorConfig& cfg) {
             engine::ApObservation o;
             o.device = kDevice;
             const std::int64_t tn = kUtc0Ns + std::llround(t * 1e9);
-            o.t_tx_ap_ns = tn - kThetaNs - std::llround(9000.0 * t);
+            o.t_tx_ap = hal::ap_tsf_from_ns(tn - kThetaNs - std::llround(9000.0 * t));
             const double tof_ns = (p - ap).norm() / engine::kSpeedOfLightMps * 1e9;
             o.t_rx_utc = hal::utc_from_ns(tn + std::llround(tof_ns + 6.0 * sim::standard_normal(rng)));
             o.t_rx_sigma_ns = 6.0;

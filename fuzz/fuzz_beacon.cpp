@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The MPDU alone (as if radiotap had said "no FCS"): the beacon decoder by itself.
     const BeaconResult b = decode_beacon(in);
     if (b.ok()) {
-        if (b.beacon.tx_time_ap_ns.has_value() != (b.beacon.tx_time_ie == TxTimeIe::Valid)) std::abort();
+        if (b.beacon.t_tx_ap.has_value() != (b.beacon.tx_time_ie == TxTimeIe::Valid)) std::abort();
         if (b.beacon.ssid && b.beacon.ssid->size() > 255) std::abort();
     }
     return 0;

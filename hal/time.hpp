@@ -28,10 +28,19 @@ struct TaggedClock {
 
 using MonoClock = TaggedClock<ClockDomain::DeviceMonotonic>;
 using UtcClock = TaggedClock<ClockDomain::Utc>;
+// One AP's clock, in ns: the seampos vendor IE's transmit time, or the beacon's
+// 1 µs TSF field scaled. Each AP has its own epoch (its power-up) and rate, so
+// two APs' times compare only through a sync filter's offset to UTC.
+using ApTsfClock = TaggedClock<ClockDomain::ApTsf>;
+// A Bluetooth controller's native clock (CLKN), in ns. The controller counts
+// half-slots of kBtClockTickNs; each controller has its own epoch.
+using BtClock = TaggedClock<ClockDomain::Bluetooth>;
 
 using Duration = std::chrono::nanoseconds;
 using MonoTime = MonoClock::time_point;
 using UtcTime = UtcClock::time_point;
+using ApTsfTime = ApTsfClock::time_point;
+using BtTime = BtClock::time_point;
 
 template <class Clock>
 constexpr std::int64_t to_ns(std::chrono::time_point<Clock> t) {
@@ -39,6 +48,12 @@ constexpr std::int64_t to_ns(std::chrono::time_point<Clock> t) {
 }
 constexpr MonoTime mono_from_ns(std::int64_t ns) { return MonoTime{Duration{ns}}; }
 constexpr UtcTime utc_from_ns(std::int64_t ns) { return UtcTime{Duration{ns}}; }
+constexpr ApTsfTime ap_tsf_from_ns(std::int64_t ns) { return ApTsfTime{Duration{ns}}; }
+constexpr BtTime bt_from_ns(std::int64_t ns) { return BtTime{Duration{ns}}; }
+
+// CLKN ticks at 3.2 kHz: one tick is half a 625 µs slot.
+inline constexpr std::int64_t kBtClockTickNs = 312'500;
+constexpr BtTime bt_from_ticks(std::uint32_t clkn) { return bt_from_ns(static_cast<std::int64_t>(clkn) * kBtClockTickNs); }
 
 inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 

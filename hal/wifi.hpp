@@ -8,11 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "hal/address.hpp"
 #include "hal/time.hpp"
 
 namespace seampos::hal {
-
-using MacAddress = std::array<std::uint8_t, 6>;
 
 // The radiotap timestamp field (it_present bit 22), as the radio reported it.
 struct RadiotapTimestamp {
@@ -39,7 +38,7 @@ struct WifiBeacon {
     std::optional<int> freq_mhz;            // radiotap channel
     std::optional<int> signal_dbm;          // radiotap antenna signal
     std::optional<double> rate_mbps;
-    std::optional<std::int64_t> tx_time_ap_ns;  // seampos vendor IE: transmit time in the AP clock, ns
+    std::optional<ApTsfTime> t_tx_ap;       // seampos vendor IE: transmit time in the AP clock
     std::optional<int> ds_channel;          // DS Parameter Set IE
 };
 

@@ -11,6 +11,7 @@ target_compile_definitions(seampos_test_support INTERFACE
 target_link_libraries(seampos_test_support INTERFACE GTest::gtest GTest::gtest_main)
 
 # One folder per source folder: tests/engine/estimation tests engine/estimation.
+add_subdirectory(hal)
 add_subdirectory(engine)
 add_subdirectory(drivers)
 add_subdirectory(daemon)

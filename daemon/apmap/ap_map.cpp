@@ -12,13 +12,6 @@ namespace {
 
 using ojson = nlohmann::ordered_json;
 
-int hex_digit(char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-}
-
 bool all_finite(const auto& rows) {
     for (const auto& row : rows) {
         for (const double v : row) {
@@ -104,29 +97,6 @@ ojson clock_json(const ApClock& c) {
 
 }  // namespace
 
-std::string format_bssid(const hal::MacAddress& bssid) {
-    char buf[18];
-    std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", bssid[0], bssid[1], bssid[2],
-                  bssid[3], bssid[4], bssid[5]);
-    return buf;
-}
-
-std::optional<hal::MacAddress> parse_bssid(std::string_view text) {
-    if (text.size() != 17) return std::nullopt;
-    const char sep = text[2];
-    if (sep != ':' && sep != '-') return std::nullopt;
-    hal::MacAddress mac{};
-    for (std::size_t i = 0; i < mac.size(); ++i) {
-        const std::size_t at = i * 3;
-        if (i > 0 && text[at - 1] != sep) return std::nullopt;
-        const int hi = hex_digit(text[at]);
-        const int lo = hex_digit(text[at + 1]);
-        if (hi < 0 || lo < 0) return std::nullopt;
-        mac[i] = static_cast<std::uint8_t>(hi * 16 + lo);
-    }
-    return mac;
-}
-
 std::optional<std::string> validate_entry(const ApMapEntry& e) {
     if (!std::isfinite(e.hdop) || e.hdop < 0.0) return "hdop is not a finite value >= 0";
     if (const auto& p = e.position) {
@@ -151,7 +121,7 @@ std::optional<std::string> validate_entry(const ApMapEntry& e) {
 
 ojson encode_ap(const ApMapEntry& e) {
     ojson j;
-    j["bssid"] = format_bssid(e.bssid);
+    j["bssid"] = hal::to_string(e.bssid);
     bool valid_utf8 = true;
     j["ssid"] = utf8_or_replaced(e.ssid, valid_utf8);
     if (!valid_utf8) j["ssid_hex"] = hex_of(e.ssid);

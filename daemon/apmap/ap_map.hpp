@@ -62,10 +62,6 @@ struct ApMapEntry {
     friend bool operator==(const ApMapEntry&, const ApMapEntry&) = default;
 };
 
-// "aa:bb:cc:dd:ee:ff" (lower case) and back; parse accepts either case, '-' or ':'.
-std::string format_bssid(const hal::MacAddress& bssid);
-std::optional<hal::MacAddress> parse_bssid(std::string_view text);
-
 // Why an entry cannot be stored or sent (non-finite numbers: SQLite would turn
 // NaN into NULL; a device id that is empty); empty when it is fine.
 std::optional<std::string> validate_entry(const ApMapEntry& entry);

@@ -161,7 +161,7 @@ void bind_clock(sqlite3_stmt* s, const std::optional<ApClock>& c) {
 }
 
 void bind_entry(sqlite3_stmt* s, const ApMapEntry& e) {
-    const std::string bssid = format_bssid(e.bssid);
+    const std::string bssid = hal::to_string(e.bssid);
     const std::string devices = nlohmann::json(e.devices).dump();
     sqlite3_bind_text(s, kBssid + 1, bssid.c_str(), static_cast<int>(bssid.size()), SQLITE_TRANSIENT);
     // data() is never null, so an empty SSID binds an empty BLOB, not NULL.
@@ -240,7 +240,7 @@ std::optional<std::vector<std::string>> read_devices(sqlite3_stmt* s) {
 
 std::optional<ApMapEntry> read_row(sqlite3_stmt* s) {
     const auto* b = reinterpret_cast<const char*>(sqlite3_column_text(s, kBssid));
-    const auto bssid = parse_bssid(b ? b : "");
+    const auto bssid = hal::MacAddress::parse(b ? b : "");
     auto devices = read_devices(s);
     if (!bssid || !devices || sqlite3_column_type(s, kRevision) != SQLITE_INTEGER) return std::nullopt;
     ApMapEntry e;
@@ -465,7 +465,7 @@ bool ApMapStore::write_one(const ApMapEntry& e) {
     const int rc = sqlite3_step(upsert_stmt_);
     sqlite3_reset(upsert_stmt_);
     if (rc == SQLITE_DONE) return true;
-    fail("upsert of " + format_bssid(e.bssid) + " failed: " + sqlite3_errstr(rc));
+    fail("upsert of " + hal::to_string(e.bssid) + " failed: " + sqlite3_errstr(rc));
     return false;
 }
 
@@ -486,7 +486,7 @@ std::optional<std::uint64_t> ApMapStore::upsert(std::span<ApMapEntry> batch) {
     for (const auto& e : batch) {
         if (const auto why = validate_entry(e)) {
             ++counters_.rejected;
-            fail("entry " + format_bssid(e.bssid) + " refused: " + *why);
+            fail("entry " + hal::to_string(e.bssid) + " refused: " + *why);
             return std::nullopt;
         }
     }

@@ -188,7 +188,7 @@ std::size_t ApMapSync::commit(const engine::Engine& engine) {
         ApMapEntry e = old ? merge_entry(*old, live) : live;
         if (const auto why = validate_entry(e)) {
             ++counters_.invalid_records;
-            spdlog::warn("AP map: {} not stored: {}", format_bssid(e.bssid), *why);
+            spdlog::warn("AP map: {} not stored: {}", hal::to_string(e.bssid), *why);
             continue;
         }
         if (old && e == *old) continue;  // nothing new to write

@@ -165,7 +165,7 @@ void read_synced_aps(TableReader& r, engine::SyncedApClocks& s) {
     if (list == nullptr) r.fail(*n, "synced_aps", "expected an array of BSSIDs (\"aa:bb:cc:dd:ee:ff\")");
     s.bssids.clear();
     for (const toml::node& item : *list) {
-        const auto bssid = item.is_string() ? parse_bssid(item.as_string()->get()) : std::nullopt;
+        const auto bssid = item.is_string() ? hal::MacAddress::parse(item.as_string()->get()) : std::nullopt;
         if (!bssid) r.fail(item, "synced_aps", "expected a BSSID such as \"aa:bb:cc:dd:ee:ff\"");
         s.bssids.push_back(*bssid);
     }

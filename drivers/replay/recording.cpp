@@ -78,6 +78,17 @@ std::optional<std::string> optional_string(const json& obj, const char* key,
     return it->get<std::string>();
 }
 
+// Either case, as any tool may have written it; an empty string (older
+// simulator output for a device without one) is no address.
+template <class Address>
+std::optional<Address> optional_address(const json& obj, const char* key, const std::string& where) {
+    const auto text = optional_string(obj, key, where);
+    if (!text || text->empty()) return std::nullopt;
+    const auto address = Address::parse(*text);
+    if (!address) fail(where, std::string("\"") + key + "\" must be an address such as \"02:5e:a0:00:00:01\", or null");
+    return address;
+}
+
 double required_number(const json& obj, const char* key, const std::string& where) {
     auto it = obj.find(key);
     if (it == obj.end() || !it->is_number()) {
@@ -110,8 +121,8 @@ DeviceEntry parse_device(const json& j, std::size_t index, const std::string& wh
         fail(at, "\"id\" is required: a non-empty name of letters, digits, '_', '-', '.'");
     }
     d.id = *id;
-    d.bd_addr = optional_string(j, "bd_addr", at);
-    d.wifi_mac = optional_string(j, "wifi_mac", at);
+    d.bd_addr = optional_address<hal::BdAddr>(j, "bd_addr", at);
+    d.wifi_mac = optional_address<hal::MacAddress>(j, "wifi_mac", at);
     if (auto it = j.find("streams"); it != j.end()) {
         if (!it->is_array()) fail(at, "\"streams\" must be an array of file names");
         for (const auto& s : *it) {
@@ -205,8 +216,8 @@ std::string manifest_to_json(const Manifest& m) {
     for (const auto& d : m.devices) {
         nlohmann::ordered_json dj;
         dj["id"] = d.id;
-        dj["bd_addr"] = d.bd_addr ? nlohmann::ordered_json(*d.bd_addr) : nullptr;
-        dj["wifi_mac"] = d.wifi_mac ? nlohmann::ordered_json(*d.wifi_mac) : nullptr;
+        dj["bd_addr"] = d.bd_addr ? nlohmann::ordered_json(hal::to_string(*d.bd_addr)) : nullptr;
+        dj["wifi_mac"] = d.wifi_mac ? nlohmann::ordered_json(hal::to_string(*d.wifi_mac)) : nullptr;
         dj["streams"] = d.streams;
         if (d.nmea_initial_date) dj["nmea"] = {{"initial_date", format_iso_date(*d.nmea_initial_date)}};
         j["devices"].push_back(std::move(dj));

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hal/address.hpp"
 #include "hal/measurement.hpp"
 #include "hal/source.hpp"
 #include "hal/time.hpp"
@@ -42,8 +43,8 @@ struct GeoOrigin {
 
 struct DeviceEntry {
     std::string id;
-    std::optional<std::string> bd_addr;
-    std::optional<std::string> wifi_mac;
+    std::optional<hal::BdAddr> bd_addr;
+    std::optional<hal::MacAddress> wifi_mac;
     std::vector<std::string> streams;  // file names inside <id>/, e.g. "gnss.nmea"
     std::optional<std::chrono::year_month_day> nmea_initial_date;
     bool has_stream(std::string_view stream) const;

@@ -35,7 +35,7 @@ void on_vendor_ie(std::span<const std::uint8_t> body, BeaconFrame& b) {
     const TxTimeIe what = parse_tx_time_ie(v.body, t);
     if (what == TxTimeIe::Absent) return;
     b.tx_time_ie = what;
-    if (what == TxTimeIe::Valid) b.tx_time_ap_ns = t;
+    if (what == TxTimeIe::Valid) b.t_tx_ap = hal::ap_tsf_from_ns(t);
 }
 
 void on_element(std::uint8_t id, std::span<const std::uint8_t> body, BeaconFrame& b) {

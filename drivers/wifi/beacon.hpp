@@ -61,7 +61,7 @@ struct BeaconFrame {
     std::vector<VendorIe> vendor_ies;           // spans into the decoded frame
     std::size_t element_count = 0;
     TxTimeIe tx_time_ie = TxTimeIe::Absent;
-    std::optional<std::int64_t> tx_time_ap_ns;  // the seampos IE, when Valid
+    std::optional<hal::ApTsfTime> t_tx_ap;      // the seampos IE, when Valid
 
     std::uint16_t sequence() const { return static_cast<std::uint16_t>(sequence_control >> 4); }
 };

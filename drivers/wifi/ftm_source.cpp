@@ -87,18 +87,9 @@ std::unique_ptr<FtmTransport> make_nl80211_ftm_transport() { return std::make_un
 namespace {
 
 hal::MacAddress parse_mac_text(std::string_view text) {
-    hal::MacAddress mac{};
-    if (text.size() != 17) throw std::invalid_argument("bad BSSID \"" + std::string(text) + "\"");
-    for (std::size_t i = 0; i < 6; ++i) {
-        if (i > 0 && text[i * 3 - 1] != ':') throw std::invalid_argument("bad BSSID \"" + std::string(text) + "\"");
-        unsigned v = 0;
-        const auto r = std::from_chars(text.data() + i * 3, text.data() + i * 3 + 2, v, 16);
-        if (r.ec != std::errc{} || r.ptr != text.data() + i * 3 + 2) {
-            throw std::invalid_argument("bad BSSID \"" + std::string(text) + "\"");
-        }
-        mac[i] = static_cast<std::uint8_t>(v);
-    }
-    return mac;
+    const auto mac = hal::MacAddress::parse(text);
+    if (!mac) throw std::invalid_argument("bad BSSID \"" + std::string(text) + "\"");
+    return *mac;
 }
 
 nl::FtmPeer parse_target(std::string_view item) {

@@ -35,7 +35,7 @@ hal::WifiBeacon to_beacon(const Radiotap& rt, const BeaconFrame& b, hal::MonoTim
     if (rt.channel_freq_mhz) out.freq_mhz = *rt.channel_freq_mhz;
     if (rt.dbm_antsignal) out.signal_dbm = *rt.dbm_antsignal;
     if (rt.rate_500kbps) out.rate_mbps = *rt.rate_500kbps * 0.5;
-    out.tx_time_ap_ns = b.tx_time_ap_ns;
+    out.t_tx_ap = b.t_tx_ap;
     out.ds_channel = b.ds_channel;
     return out;
 }

@@ -6,11 +6,11 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <array>
 #include <cstdint>
 #include <string>
 #include <variant>
 
+#include "hal/address.hpp"
 #include "hal/time.hpp"
 
 namespace seampos::engine {
@@ -32,16 +32,16 @@ struct PeerGnssFix {
 // engine locating that AP (thesis §4.4 multi-device: peers' reference positions).
 // The position is the peer's fix interpolated to the receive time, in WGS84.
 struct PeerApObservation {
-    std::array<std::uint8_t, 6> bssid{};
+    hal::MacAddress bssid{};
     hal::UtcTime t_rx_utc;            // receive time in UTC
     double t_rx_sigma_ns = 0.0;
-    std::int64_t t_tx_ap_ns = 0;      // transmit time in the AP clock
+    hal::ApTsfTime t_tx_ap;           // transmit time in the AP clock
     double tx_sigma_ns = 0.0;
     double lat_deg = 0.0;
     double lon_deg = 0.0;
     double h_m = 0.0;                 // above the WGS84 ellipsoid
     Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Zero();
-    std::int64_t reference_utc_ns = 0;  // the fix epoch this observation belongs to
+    hal::UtcTime reference_utc;       // the fix epoch this observation belongs to
     Eigen::Vector3d offset_enu_m = Eigen::Vector3d::Zero();  // receive position − fix position
 };
 

@@ -73,7 +73,7 @@ TrackOutcome ApTracker::update(const ApObservation& obs) {
     // bias as it was then: b + b1·dt with dt < 0 (its process noise is ignored).
     const double dt_back = std::min(0.0, hal::seconds_between(t_ns_, t));
     const Eigen::Vector3d rx = obs.rx_enu_m + obs.rx_offset_m;
-    const double p_m = static_cast<double>(t - obs.t_tx_ap_ns - base_.bias_anchor_ns) * kMPerNs;
+    const double p_m = static_cast<double>(t - hal::to_ns(obs.t_tx_ap) - base_.bias_anchor_ns) * kMPerNs;
     Eigen::RowVector4d h = ap_tracker_model::jacobian(x_, ap_up_m_, rx);
     h(3) = dt_back;
     const Eigen::Vector3d u(-h(0), -h(1), 0.0);

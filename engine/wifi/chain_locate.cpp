@@ -34,7 +34,7 @@ ApObservation WifiChain::observation(const std::string& device, const WaitingBea
     obs.device = device;
     obs.t_rx_utc = w.timing.t_rx_utc;
     obs.t_rx_sigma_ns = w.timing.t_rx_sigma_ns;
-    obs.t_tx_ap_ns = w.timing.t_tx_ap_ns;
+    obs.t_tx_ap = w.timing.t_tx_ap;
     obs.tx_sigma_ns = w.timing.tx_sigma_ns.value_or(config_.sync.tx_sigma_ns);
     obs.rx_enu_m = ref.enu_m;
     obs.rx_cov_enu_m2 = ref.cov_enu_m2;
@@ -134,7 +134,7 @@ std::optional<ApRangeInput> WifiChain::held_utc_range(const hal::MacAddress& bss
     if (s.correlation_s <= 0.0 || !configured_synced(bssid)) return std::nullopt;
     ApRecord& rec = records_.at(bssid);
     if (rec.synced_contradicted) return std::nullopt;
-    const double rx_minus_tx_ns = static_cast<double>(hal::to_ns(timing.t_rx_utc) - timing.t_tx_ap_ns);
+    const double rx_minus_tx_ns = static_cast<double>(hal::to_ns(timing.t_rx_utc) - hal::to_ns(timing.t_tx_ap));
     if (std::abs(rx_minus_tx_ns) > s.max_offset_ns) {
         rec.synced_contradicted = true;
         ++counters_.synced_contradicted;
@@ -266,9 +266,9 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
         ++counters_.observations;
         if (config_.share_observations) {
             const Geodetic g = frame.to_geodetic(obs.rx_enu_m);
-            shared.push_back({w.bssid, obs.t_rx_utc, obs.t_rx_sigma_ns, obs.t_tx_ap_ns, obs.tx_sigma_ns,
-                              g.lat_deg, g.lon_deg, g.h_m, obs.rx_cov_enu_m2, *obs.reference_utc_ns,
-                              obs.rx_offset_m});
+            shared.push_back({w.bssid, obs.t_rx_utc, obs.t_rx_sigma_ns, obs.t_tx_ap, obs.tx_sigma_ns,
+                              g.lat_deg, g.lon_deg, g.h_m, obs.rx_cov_enu_m2,
+                              hal::utc_from_ns(*obs.reference_utc_ns), obs.rx_offset_m});
         }
     }
     dev.waiting = std::move(later);
@@ -290,11 +290,11 @@ void WifiChain::on_peer_observation(const std::string& sender, const PeerApObser
     obs.device = sender;
     obs.t_rx_utc = p.t_rx_utc;
     obs.t_rx_sigma_ns = p.t_rx_sigma_ns;
-    obs.t_tx_ap_ns = p.t_tx_ap_ns;
+    obs.t_tx_ap = p.t_tx_ap;
     obs.tx_sigma_ns = p.tx_sigma_ns;
     obs.rx_enu_m = frame.to_enu({p.lat_deg, p.lon_deg, p.h_m});
     obs.rx_cov_enu_m2 = p.cov_enu_m2;
-    obs.reference_utc_ns = p.reference_utc_ns;
+    obs.reference_utc_ns = hal::to_ns(p.reference_utc);
     obs.rx_offset_m = p.offset_enu_m;
     locate(p.bssid, obs);
     ++counters_.peer_observations;

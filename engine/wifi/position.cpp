@@ -18,7 +18,7 @@ Eigen::Vector3d unit_to(const Eigen::Vector3d& from, const Eigen::Vector3d& to) 
 
 // T_rx − t_tx in ns as a double that stays small: the whole offset is removed in int64 first.
 double corrected_ns(const BeaconTiming& b, std::int64_t offset_whole_ns, double offset_frac_ns) {
-    const std::int64_t whole = hal::to_ns(b.t_rx_utc) - b.t_tx_ap_ns - offset_whole_ns;
+    const std::int64_t whole = hal::to_ns(b.t_rx_utc) - hal::to_ns(b.t_tx_ap) - offset_whole_ns;
     return static_cast<double>(whole) - offset_frac_ns;
 }
 

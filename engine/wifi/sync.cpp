@@ -34,11 +34,11 @@ std::optional<BeaconTiming> beacon_timing(const hal::WifiBeacon& beacon,
     out.t_rx_utc = rx.t_utc;
     out.t_rx_sigma_ns = rx.sigma_ns;
     if (!std::isfinite(rx.sigma_ns)) return std::nullopt;
-    if (beacon.tx_time_ap_ns) {
-        out.t_tx_ap_ns = *beacon.tx_time_ap_ns;
+    if (beacon.t_tx_ap) {
+        out.t_tx_ap = *beacon.t_tx_ap;
     } else {
         // The TSF counts whole microseconds: its mid-point is the unbiased estimate.
-        out.t_tx_ap_ns = static_cast<std::int64_t>(beacon.tsf_us) * 1000 + 500;
+        out.t_tx_ap = hal::ap_tsf_from_ns(static_cast<std::int64_t>(beacon.tsf_us) * 1000 + 500);
         out.tx_sigma_ns = kTsfSigmaNs;
     }
     return out;
@@ -107,7 +107,7 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
         b.t_rx_sigma_ns, b.tx_sigma_ns.value_or(config_.tx_sigma_ns), range_sigma_m);
     const double propagation_sigma_ns = known ? b.range_sigma_m / kSpeedOfLightMps * kNsPerS : 0.0;
     // y = T_rx − t_tx − d/c in whole ns plus the sub-ns propagation part.
-    const std::int64_t y_whole_ns = t_ns - b.t_tx_ap_ns;
+    const std::int64_t y_whole_ns = t_ns - hal::to_ns(b.t_tx_ap);
     const double prop_ns = range_m / kSpeedOfLightMps * kNsPerS;
     const bool meaning_changed = started_ && known != propagation_known_;
     if (meaning_changed || needs_restart(t_ns)) {

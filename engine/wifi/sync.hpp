@@ -53,7 +53,7 @@ struct ApClockSyncConfig {
 struct BeaconTiming {
     hal::UtcTime t_rx_utc;               // receive time mapped to UTC (ClockMapper)
     double t_rx_sigma_ns = 0.0;          // the mapper's 1σ at t_rx
-    std::int64_t t_tx_ap_ns = 0;         // transmit time in the AP clock
+    hal::ApTsfTime t_tx_ap;              // transmit time in the AP clock
     std::optional<double> tx_sigma_ns;   // overrides the config (e.g. 1 µs TSF: 1000/√12)
     std::optional<double> range_m;       // propagation distance, when both ends are known
     double range_sigma_m = 0.0;          // its 1σ (fix and AP covariances on the line of sight)

@@ -444,12 +444,12 @@ bool ApLocator::add_deferred(const ApObservation& obs) {
     if (!window_open_) {
         window_open_ = true;
         t0_ns_ = t_ns;
-        anchor_ns_ = t_ns - obs.t_tx_ap_ns;
+        anchor_ns_ = t_ns - hal::to_ns(obs.t_tx_ap);
         ++counters_.windows;
         check_carried_clock();
     }
     const double var_ns2 = obs.t_rx_sigma_ns * obs.t_rx_sigma_ns + obs.tx_sigma_ns * obs.tx_sigma_ns;
-    const ApPseudorange pr{t_ns, static_cast<double>(t_ns - obs.t_tx_ap_ns - anchor_ns_) * kMPerNs,
+    const ApPseudorange pr{t_ns, static_cast<double>(t_ns - hal::to_ns(obs.t_tx_ap) - anchor_ns_) * kMPerNs,
                            var_ns2 * kMPerNs * kMPerNs, obs.rx_offset_m};
     const bool changed = place(obs, pr);
     dirty_ = dirty_ || changed;

@@ -27,7 +27,7 @@ struct ApObservation {
     std::string device;                  // references never merge across devices
     hal::UtcTime t_rx_utc;               // receive time mapped to UTC
     double t_rx_sigma_ns = 0.0;          // the mapper's 1σ
-    std::int64_t t_tx_ap_ns = 0;         // transmit time in the AP clock
+    hal::ApTsfTime t_tx_ap;              // transmit time in the AP clock
     double tx_sigma_ns = 1.0;            // its 1σ (1000/√12 for a 1 µs TSF)
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();            // the fix
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();   // its covariance

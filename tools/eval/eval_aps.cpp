@@ -104,12 +104,6 @@ nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 }  // namespace
 
-std::string bssid_text(const hal::MacAddress& b) {
-    char buf[18];
-    std::snprintf(buf, sizeof buf, "%02X:%02X:%02X:%02X:%02X:%02X", b[0], b[1], b[2], b[3], b[4], b[5]);
-    return buf;
-}
-
 std::string upper(std::string s) {
     for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     return s;
@@ -201,13 +195,13 @@ namespace {
 // position window that spans a setting holds two independent draws. FTM rows
 // keep their own. The setting of a beacon, by its transmit time:
 std::int64_t setting_of(const HeardBeacon& b, const sim::Scenario& scenario) {
-    if (!b.t_tx_ap_ns) return 0;
+    if (!b.t_tx_ap) return 0;
     const auto spec = std::find_if(scenario.aps.begin(), scenario.aps.end(),
                                    [&](const sim::ApSpec& a) { return upper(a.bssid) == upper(b.bssid); });
     const int interval_tu = spec != scenario.aps.end() ? spec->beacon_interval_tu : 100;
     const std::int64_t period_ns = sim::ApClock::setting_period_ns(scenario.wifi.ap_resync_s, interval_tu * 1024e-6);
     if (period_ns <= 0) return 0;
-    const std::int64_t since = *b.t_tx_ap_ns - scenario.utc_start_ns;
+    const std::int64_t since = hal::to_ns(*b.t_tx_ap) - scenario.utc_start_ns;
     return since >= 0 ? since / period_ns : -1 - (-since - 1) / period_ns;
 }
 

@@ -23,16 +23,15 @@ struct Scenario;
 
 namespace seampos::eval {
 
-// "02:5E:A0:01:00:01": upper-case hex, the form aps.csv uses.
-std::string bssid_text(const hal::MacAddress& bssid);
-// Upper-cased copy (aps.csv compared case-insensitively).
+// Upper-cased copy: aps.csv's BSSIDs (the scenario's text, either case) are
+// compared with hal::to_string's case-insensitively.
 std::string upper(std::string s);
 
 // One located AP in one device's engine at one whole UTC second.
 struct ApSample {
     std::string device;
     std::int64_t t_utc_ns = 0;              // the whole second sampled
-    std::string bssid;                      // bssid_text
+    std::string bssid;                      // hal::to_string
     Eigen::Vector3d est_enu_m = Eigen::Vector3d::Zero();
     std::optional<double> bound_m;          // ApLocator::position_bound_m(true position)
 };
@@ -79,10 +78,10 @@ std::optional<int> thesis_test_of(const std::string& label);
 
 // One beacon a device heard shortly before a WiFi fix.
 struct HeardBeacon {
-    std::string bssid;             // bssid_text
+    std::string bssid;             // hal::to_string
     std::optional<int> freq_mhz;
     bool ftm = false;              // an 802.11mc FTM range rather than a beacon TOA
-    std::optional<std::int64_t> t_tx_ap_ns;  // the beacon's transmit time in the AP's clock
+    std::optional<hal::ApTsfTime> t_tx_ap;   // the beacon's transmit time in the AP's clock
 };
 
 // 1σ of one beacon's TOA as a range (m), from the recording's scenario:

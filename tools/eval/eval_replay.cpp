@@ -154,8 +154,8 @@ void sample_estimates(std::int64_t t_utc_ns, Device& d, DeviceRun& run, const Re
     for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
         const auto* locator = d.engine->wifi().locator(bssid);
         if (locator == nullptr || !locator->solution().valid || locator->solution().reference_count == 0) continue;
-        ApSample s{run.id, t_utc_ns, bssid_text(bssid), locator->solution().ap_enu_m, std::nullopt};
-        const auto truth = options.ap_truth.find(s.bssid);
+        ApSample s{run.id, t_utc_ns, hal::to_string(bssid), locator->solution().ap_enu_m, std::nullopt};
+        const auto truth = options.ap_truth.find(upper(s.bssid));
         if (truth != options.ap_truth.end()) s.bound_m = locator->position_bound_m(truth->second);
         run.ap_estimate_samples.push_back(std::move(s));
     }
@@ -187,8 +187,8 @@ void sample_aps(const hal::Measurement& m, Device& d, DeviceRun& run, const Repl
     };
     for (const auto& [bssid, rec] : d.engine->wifi().aps()) {
         if (!rec.location.valid) continue;
-        ApSample s{run.id, second * hal::kNsPerSecond, bssid_text(bssid), rec.location.ap_enu_m, std::nullopt};
-        const auto truth = options.ap_truth.find(s.bssid);
+        ApSample s{run.id, second * hal::kNsPerSecond, hal::to_string(bssid), rec.location.ap_enu_m, std::nullopt};
+        const auto truth = options.ap_truth.find(upper(s.bssid));
         const auto* locator = d.engine->wifi().locator(bssid);
         const auto* ftm = d.engine->wifi().ftm_locator(bssid);  // FTM-located: the FTM bound
         if (truth != options.ap_truth.end() && rec.location_source == engine::ApLocationSource::Ftm && ftm) {
@@ -207,9 +207,9 @@ void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOp
     ++run.measurements;
     if (const auto* sky = std::get_if<hal::GnssSky>(&m)) attach_sky(*sky, d, run);
     if (const auto* b = std::get_if<hal::WifiBeacon>(&m)) {
-        note_heard(hal::to_ns(b->t_rx), {bssid_text(b->bssid), b->freq_mhz, false, b->tx_time_ap_ns}, d);
+        note_heard(hal::to_ns(b->t_rx), {hal::to_string(b->bssid), b->freq_mhz, false, b->t_tx_ap}, d);
     } else if (const auto* r = std::get_if<hal::WifiRange>(&m)) {
-        note_heard(hal::to_ns(r->t), {bssid_text(r->bssid), std::nullopt, true, std::nullopt}, d);
+        note_heard(hal::to_ns(r->t), {hal::to_string(r->bssid), std::nullopt, true, std::nullopt}, d);
     }
     auto fix = d.engine->on_measurement(m);
     auto modules = d.engine->take_module_fixes();
@@ -221,10 +221,7 @@ void record(const hal::Measurement& m, Device& d, DeviceRun& run, const ReplayOp
 
 engine::StoredAp stored_ap(const ApTruth& ap, const engine::LocalFrame& frame, double sigma_m) {
     engine::StoredAp s;
-    unsigned v[6] = {};
-    if (std::sscanf(ap.bssid.c_str(), "%x:%x:%x:%x:%x:%x", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]) == 6) {
-        for (int i = 0; i < 6; ++i) s.bssid[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v[i]);
-    }
+    if (const auto bssid = hal::MacAddress::parse(ap.bssid)) s.bssid = *bssid;
     const auto g = frame.to_geodetic(ap.enu_m);
     s.lat_deg = g.lat_deg;
     s.lon_deg = g.lon_deg;

@@ -61,26 +61,6 @@ Bytes handle_only(std::uint16_t handle) {
 
 }  // namespace
 
-std::optional<BdAddr> parse_bd_addr(std::string_view text) {
-    unsigned v[6];
-    char tail = 0;
-    const std::string s(text);
-    if (std::sscanf(s.c_str(), "%2x:%2x:%2x:%2x:%2x:%2x%c", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
-                    &tail) != 6 || s.size() != 17) {
-        return std::nullopt;
-    }
-    BdAddr a;
-    for (std::size_t i = 0; i < 6; ++i) a.octets[i] = static_cast<std::uint8_t>(v[i]);
-    return a;
-}
-
-std::string to_string(const BdAddr& a) {
-    char buf[18];
-    std::snprintf(buf, sizeof buf, "%02X:%02X:%02X:%02X:%02X:%02X", a.octets[0], a.octets[1],
-                  a.octets[2], a.octets[3], a.octets[4], a.octets[5]);
-    return buf;
-}
-
 Bytes cmd_read_bd_addr() { return command(kOpReadBdAddr, {}); }
 Bytes cmd_role_discovery(std::uint16_t handle) { return command(kOpRoleDiscovery, handle_only(handle)); }
 Bytes cmd_read_rssi(std::uint16_t handle) { return command(kOpReadRssi, handle_only(handle)); }

@@ -14,18 +14,15 @@
 #include <string_view>
 #include <vector>
 
+#include "hal/address.hpp"
+
 namespace seampos::sim::bt {
 
 using Bytes = std::vector<std::uint8_t>;
 
-// A BD_ADDR as printed ("00:5E:A0:00:00:01": most significant octet first).
-// HCI carries it least significant octet first.
-struct BdAddr {
-    std::array<std::uint8_t, 6> octets{};  // printed order
-    friend bool operator==(const BdAddr&, const BdAddr&) = default;
-};
-std::optional<BdAddr> parse_bd_addr(std::string_view text);
-std::string to_string(const BdAddr& addr);
+// A BD_ADDR in printed order (most significant octet first; hal::BdAddr::parse
+// and hal::to_string for text). HCI carries it least significant octet first.
+using hal::BdAddr;
 
 // H4 packet types.
 inline constexpr std::uint8_t kH4Command = 0x01;

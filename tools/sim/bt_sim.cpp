@@ -69,7 +69,7 @@ BtSimulator::BtSimulator(const World& world, ErrorModel model)
     : world_(world), model_(model), assignment_(world.device_count()), addr_(world.device_count()) {
     const Scenario& s = world.scenario();
     for (std::size_t i = 0; i < s.devices.size(); ++i) {
-        const auto addr = bt::parse_bd_addr(s.devices[i].bd_addr);
+        const auto addr = hal::BdAddr::parse(s.devices[i].bd_addr);
         if (!addr && s.bt.enabled && s.devices[i].has_bt) {
             throw ScenarioError(s.file.string() + ": device '" + s.devices[i].id + "': bd_addr '" +
                                 s.devices[i].bd_addr + "' is not XX:XX:XX:XX:XX:XX");

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "drivers/replay/recording.hpp"
+#include "hal/address.hpp"
 
 namespace seampos::sim {
 
@@ -22,18 +23,8 @@ std::string address(unsigned kind, std::size_t index, bool local) {
     return buf;
 }
 
-bool is_mac(const std::string& s) {
-    if (s.size() != 17) return false;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        const bool colon = i % 3 == 2;
-        if (colon != (s[i] == ':')) return false;
-        if (!colon && std::isxdigit(static_cast<unsigned char>(s[i])) == 0) return false;
-    }
-    return true;
-}
-
 void read_mac(TomlReader& r, std::string_view key, std::string& out) {
-    if (r.str(key, out) && !is_mac(out)) r.fail(key, "expected a MAC address such as 02:5E:A0:00:01:01");
+    if (r.str(key, out) && !hal::MacAddress::parse(out)) r.fail(key, "expected a MAC address such as 02:5E:A0:00:01:01");
 }
 
 void read_wall(TomlReader& r, Scenario& s) {

@@ -86,8 +86,8 @@ std::uint64_t size_of(const fs::path& p) {
 replay::DeviceEntry device_entry(const World& w, std::size_t i, const std::vector<StreamWritten>& streams) {
     replay::DeviceEntry d;
     d.id = w.device(i).id;
-    d.bd_addr = w.device(i).bd_addr;
-    d.wifi_mac = w.device(i).wifi_mac;
+    d.bd_addr = hal::BdAddr::parse(w.device(i).bd_addr);  // the scenario checked it; empty: none
+    d.wifi_mac = hal::MacAddress::parse(w.device(i).wifi_mac);
     for (const auto& s : streams) d.streams.push_back(s.stream);
     using namespace std::chrono;
     const auto day = floor<days>(sys_time<nanoseconds>(nanoseconds(w.scenario().utc_start_ns)));

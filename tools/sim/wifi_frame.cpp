@@ -36,23 +36,9 @@ constexpr std::size_t kFixedFields = 12;  // timestamp, beacon interval, capabil
 }  // namespace
 
 MacAddress parse_mac(std::string_view text) {
-    MacAddress mac{};
-    if (text.size() != 17) throw std::invalid_argument("not a MAC address: " + std::string(text));
-    for (std::size_t i = 0; i < 6; ++i) {
-        if (i > 0 && text[3 * i - 1] != ':') throw std::invalid_argument("not a MAC address: " + std::string(text));
-        unsigned v = 0;
-        for (std::size_t j = 0; j < 2; ++j) {
-            const char c = text[3 * i + j];
-            unsigned d = 0;
-            if (c >= '0' && c <= '9') d = static_cast<unsigned>(c - '0');
-            else if (c >= 'a' && c <= 'f') d = static_cast<unsigned>(c - 'a' + 10);
-            else if (c >= 'A' && c <= 'F') d = static_cast<unsigned>(c - 'A' + 10);
-            else throw std::invalid_argument("not a MAC address: " + std::string(text));
-            v = v * 16 + d;
-        }
-        mac[i] = static_cast<std::uint8_t>(v);
-    }
-    return mac;
+    const auto mac = MacAddress::parse(text);
+    if (!mac) throw std::invalid_argument("not a MAC address: " + std::string(text));
+    return *mac;
 }
 
 std::vector<std::uint8_t> encode_radiotap(const RadiotapFields& r) {

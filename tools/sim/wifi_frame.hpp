@@ -11,11 +11,14 @@
 #include <string_view>
 #include <vector>
 
+#include "hal/address.hpp"
+
 namespace seampos::sim {
 
-using MacAddress = std::array<std::uint8_t, 6>;
+using hal::MacAddress;
 
-// "02:5E:A0:00:01:01" -> bytes; throws std::invalid_argument on anything else.
+// "02:5E:A0:00:01:01" -> bytes (hal::MacAddress::parse); throws
+// std::invalid_argument on anything it refuses.
 MacAddress parse_mac(std::string_view text);
 
 // The seampos vendor-specific IE (element ID 221): OUI 5A:5E:A0 (an unregistered

@@ -1,4 +1,4 @@
-// The AP map entry: bssid text, validation, and the APMAP socket class.
+// The AP map entry: validation and the APMAP socket class (bssid text: tests/hal/test_address.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,17 +9,6 @@
 
 namespace seampos::daemon {
 namespace {
-
-TEST(ApMapBssid, FormatsLowerCaseAndParsesBothSeparators) {
-    const hal::MacAddress mac{0xAB, 0x01, 0xcd, 0x00, 0xff, 0x10};
-    EXPECT_EQ(format_bssid(mac), "ab:01:cd:00:ff:10");
-    EXPECT_EQ(parse_bssid("AB:01:CD:00:FF:10"), mac);
-    EXPECT_EQ(parse_bssid("ab-01-cd-00-ff-10"), mac);
-    EXPECT_FALSE(parse_bssid("ab:01:cd:00:ff"));
-    EXPECT_FALSE(parse_bssid("ab:01-cd:00:ff:10"));  // mixed separators
-    EXPECT_FALSE(parse_bssid("ab:01:cd:00:ff:1g"));
-    EXPECT_FALSE(parse_bssid(""));
-}
 
 TEST(ApMapValidate, RefusesNonFiniteAndOutOfRange) {
     auto e = test::make_entry(1, 1);

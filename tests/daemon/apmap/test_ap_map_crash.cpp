@@ -101,7 +101,7 @@ void check_store(const std::filesystem::path& file, const std::map<std::uint32_t
         EXPECT_GE(got->revision, revision) << "ap " << ap;
     }
     for (const auto& e : store.entries()) {  // intact: every field as written at its revision
-        EXPECT_EQ(e, test::make_entry(e.bssid[5], e.revision)) << "torn entry " << format_bssid(e.bssid);
+        EXPECT_EQ(e, test::make_entry(e.bssid[5], e.revision)) << "torn entry " << hal::to_string(e.bssid);
     }
 }
 

@@ -72,8 +72,8 @@ TEST(ApMapStore, RoundTripsEveryField) {
     EXPECT_EQ(again.last_revision(), 3u);
     for (const auto& e : batch) {
         const auto got = again.find(e.bssid);
-        ASSERT_TRUE(got) << format_bssid(e.bssid);
-        EXPECT_EQ(*got, e) << format_bssid(e.bssid);
+        ASSERT_TRUE(got) << hal::to_string(e.bssid);
+        EXPECT_EQ(*got, e) << hal::to_string(e.bssid);
     }
     EXPECT_TRUE(std::is_sorted(again.entries().begin(), again.entries().end(),
                                [](const auto& a, const auto& b) { return a.bssid < b.bssid; }));

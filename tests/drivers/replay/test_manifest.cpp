@@ -17,7 +17,7 @@ constexpr const char* kGood = R"({
   "origin": {"lat_deg": 51.5, "lon_deg": -0.25, "h_m": 12.5},
   "future_key": {"anything": [1, 2, 3]},
   "devices": [
-    {"id": "dev0", "bd_addr": "00:11:22:33:44:55", "wifi_mac": null,
+    {"id": "dev0", "bd_addr": "00:11:22:AA:bb:55", "wifi_mac": null,
      "streams": ["gnss.nmea", "pps.csv"], "nmea": {"initial_date": "2015-04-13"}, "extra": 1},
     {"id": "dev1", "streams": []}
   ],
@@ -43,7 +43,7 @@ TEST(Manifest, ParsesEveryFieldAndIgnoresUnknownKeys) {
     ASSERT_EQ(m.devices.size(), 2u);
     const auto& d = m.devices[0];
     EXPECT_EQ(d.id, "dev0");
-    EXPECT_EQ(d.bd_addr.value_or(""), "00:11:22:33:44:55");
+    EXPECT_EQ(d.bd_addr, (hal::BdAddr{0x00, 0x11, 0x22, 0xaa, 0xbb, 0x55}));
     EXPECT_FALSE(d.wifi_mac.has_value());
     EXPECT_TRUE(d.has_stream("gnss.nmea"));
     EXPECT_TRUE(d.has_stream("pps.csv"));
@@ -64,6 +64,17 @@ TEST(Manifest, WrittenTextReadsBackTheSame) {
     EXPECT_EQ(drivers::replay::manifest_to_json(again), text);
     EXPECT_EQ(again.devices[0].streams, m.devices[0].streams);
     EXPECT_EQ(text.find("future_key"), std::string::npos);
+    EXPECT_NE(text.find(R"("bd_addr": "00:11:22:aa:bb:55")"), std::string::npos) << text;  // lower case
+}
+
+TEST(Manifest, AddressesReadEitherCaseAndRefuseOtherText) {
+    const std::string head = R"({"format":"seampos-recording","version":1,"devices":[{"id":"a",)";
+    const Manifest m = parse_manifest(head + R"("wifi_mac":"02:5E:A0:02:00:0A","bd_addr":""}]})", "x");
+    EXPECT_EQ(m.devices[0].wifi_mac, (hal::MacAddress{0x02, 0x5e, 0xa0, 0x02, 0x00, 0x0a}));
+    EXPECT_FALSE(m.devices[0].bd_addr.has_value());  // an empty string, as older simulators wrote
+    EXPECT_NE(error_of(head + R"("wifi_mac":"02:5E:A0:02:00"}]})").find("\"wifi_mac\" must be an address"),
+              std::string::npos);
+    EXPECT_NE(error_of(head + R"("bd_addr":"zz:11:22:33:44:55"}]})").find("\"bd_addr\""), std::string::npos);
 }
 
 TEST(Manifest, RejectsOtherFormatsWithAClearMessage) {

@@ -100,15 +100,15 @@ TEST(Beacon, FixedFieldsAndElements) {
     ASSERT_EQ(b.vendor_ies.size(), 2U);
     EXPECT_EQ(b.vendor_ies[0].oui, (std::array<std::uint8_t, 3>{0x00, 0x50, 0xF2}));
     EXPECT_EQ(b.tx_time_ie, TxTimeIe::Valid);
-    EXPECT_EQ(b.tx_time_ap_ns, 987'654'321'000);
+    EXPECT_EQ(b.t_tx_ap, seampos::hal::ap_tsf_from_ns(987'654'321'000));
 }
 
 TEST(Beacon, SeamposIeNegativeTimeAndBadForms) {
-    EXPECT_EQ(decode_beacon(standard_mpdu(-5)).beacon.tx_time_ap_ns, -5);
+    EXPECT_EQ(decode_beacon(standard_mpdu(-5)).beacon.t_tx_ap, seampos::hal::ap_tsf_from_ns(-5));
     const auto wrong_version = decode_beacon(mpdu({{kIeVendorSpecific, seampos_ie_body(2, 7)}}));
     ASSERT_TRUE(wrong_version.ok());
     EXPECT_EQ(wrong_version.beacon.tx_time_ie, TxTimeIe::BadVersion);
-    EXPECT_FALSE(wrong_version.beacon.tx_time_ap_ns);
+    EXPECT_FALSE(wrong_version.beacon.t_tx_ap);
     const auto long_ie = decode_beacon(mpdu({{kIeVendorSpecific, seampos_ie_body(1, 7, 1)}}));
     EXPECT_EQ(long_ie.beacon.tx_time_ie, TxTimeIe::BadLength);
     const auto short_ie = decode_beacon(mpdu({{kIeVendorSpecific, Bytes{0x5A, 0x5E, 0xA0, 0x01}}}));
@@ -148,7 +148,7 @@ TEST(MonitorFrame, BeaconThroughRadiotapWithFcs) {
     EXPECT_EQ(b->signal_dbm, -47);
     EXPECT_EQ(b->rate_mbps, 6.0);
     EXPECT_EQ(b->ssid, "lab");
-    EXPECT_EQ(b->tx_time_ap_ns, 987'654'321'000);
+    EXPECT_EQ(b->t_tx_ap, seampos::hal::ap_tsf_from_ns(987'654'321'000));
     EXPECT_EQ(b->sequence, 0x0ABC);
     EXPECT_EQ(c.frames, 1U);
     EXPECT_EQ(c.beacons, 1U);

@@ -157,11 +157,7 @@ std::string hex(const std::string& s) {
     return out;
 }
 
-std::string mac_text(const seampos::hal::MacAddress& m) {
-    char buf[18];
-    std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", m[0], m[1], m[2], m[3], m[4], m[5]);
-    return buf;
-}
+std::string mac_text(const seampos::hal::MacAddress& m) { return seampos::hal::to_string(m); }
 
 template <class T>
 std::string opt_text(const std::optional<T>& v) {

@@ -40,11 +40,9 @@ std::vector<std::string> split(const std::string& line) {
 }
 
 seampos::hal::MacAddress parse_mac(const std::string& s) {
-    seampos::hal::MacAddress m{};
-    unsigned v[6] = {};
-    EXPECT_EQ(std::sscanf(s.c_str(), "%x:%x:%x:%x:%x:%x", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]), 6) << s;
-    for (int i = 0; i < 6; ++i) m[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v[i]);
-    return m;
+    const auto m = seampos::hal::MacAddress::parse(s);
+    EXPECT_TRUE(m) << s;
+    return m.value_or(seampos::hal::MacAddress{});
 }
 
 // Rows with Status 0 (success) of one of the per-measurement CSVs.

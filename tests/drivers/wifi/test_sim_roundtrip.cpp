@@ -41,7 +41,7 @@ TEST(SimRoundTrip, EveryFieldSurvives) {
         drivers::wifi::FrameCounters c;
         const auto got = drivers::wifi::decode_monitor_frame(sim::encode_frame(r, b), hal::mono_from_ns(5), "d", c);
         ASSERT_TRUE(got) << "frames " << c.frames << " bad_fcs " << c.bad_fcs << " truncated " << c.truncated;
-        EXPECT_EQ(got->tx_time_ap_ns, tx);
+        EXPECT_EQ(got->t_tx_ap, hal::ap_tsf_from_ns(tx));
         EXPECT_EQ(got->tsf_us, b.tsf_us);
         EXPECT_EQ(got->ssid, b.ssid);
         EXPECT_EQ(got->bssid, b.bssid);
@@ -64,7 +64,7 @@ TEST(SimRoundTrip, WithoutTheIeThereIsNoTransmitTime) {
     drivers::wifi::FrameCounters c;
     const auto got = drivers::wifi::decode_monitor_frame(sim::encode_frame({}, b), {}, "d", c);
     ASSERT_TRUE(got);
-    EXPECT_FALSE(got->tx_time_ap_ns);
+    EXPECT_FALSE(got->t_tx_ap);
 }
 
 }  // namespace

@@ -58,7 +58,7 @@ TEST_F(WifiReplay, BeaconsAtRecordedTimesInOrderWithPps) {
     EXPECT_EQ(hal::to_ns(beacons[0].t_rx), 1 * kS + 5);
     EXPECT_EQ(hal::to_ns(beacons[1].t_rx), 2 * kS + 7);
     EXPECT_EQ(hal::to_ns(beacons[2].t_rx), 4 * kS);
-    EXPECT_EQ(beacons[1].tx_time_ap_ns, 222);
+    EXPECT_EQ(beacons[1].t_tx_ap, hal::ap_tsf_from_ns(222));
     EXPECT_EQ(beacons[2].tsf_us, 5004U);
     EXPECT_EQ(beacons[0].device, "d");
     // Timeline order: beacon 1, pps 1, beacon 2, (bad frame), pps 2, beacon 4.

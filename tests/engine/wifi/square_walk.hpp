@@ -21,7 +21,7 @@ inline Eigen::Vector3d on_square(double t_s) {
     return corners[side] + (corners[(side + 1) % 4] - corners[side]) * (f / 80.0);
 }
 
-// One beacon's pseudorange observation at a fix: sent at t_tx_ap_ns (AP clock),
+// One beacon's pseudorange observation at a fix: sent at t_tx_ap_ns (AP clock, ns),
 // received at t_rx_utc_ns, the fix reported at rx_reported_m with a fix_sigma_m
 // horizontal-and-vertical 1σ, its epoch epoch_utc_ns.
 inline engine::ApObservation beacon_observation(const std::string& device, std::int64_t t_tx_ap_ns,
@@ -30,7 +30,7 @@ inline engine::ApObservation beacon_observation(const std::string& device, std::
                                                 std::int64_t epoch_utc_ns) {
     engine::ApObservation o;
     o.device = device;
-    o.t_tx_ap_ns = t_tx_ap_ns;
+    o.t_tx_ap = hal::ap_tsf_from_ns(t_tx_ap_ns);
     o.t_rx_utc = hal::utc_from_ns(t_rx_utc_ns);
     o.t_rx_sigma_ns = sigma_t_ns;
     o.tx_sigma_ns = 0.0;

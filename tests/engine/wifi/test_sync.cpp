@@ -49,7 +49,7 @@ Beacon make_beacon(SimClock& clk, std::int64_t t_ns, double range_m, double sigm
     const double prop_ns = range_m / engine::kSpeedOfLightMps * 1e9;
     const double ap_ns_rel = -clk.frac_ns;  // AP = UTC − θ
     Beacon b;
-    b.timing.t_tx_ap_ns = t_ns - kApBootOffsetNs + std::llround(ap_ns_rel);
+    b.timing.t_tx_ap = hal::ap_tsf_from_ns(t_ns - kApBootOffsetNs + std::llround(ap_ns_rel));
     b.timing.t_rx_utc = hal::utc_from_ns(t_ns + std::llround(prop_ns + sigma_rx_ns * clk.n01(clk.rng)));
     b.timing.t_rx_sigma_ns = std::sqrt(sigma_rx_ns * sigma_rx_ns + 2.0 / 12.0);  // two roundings
     b.timing.tx_sigma_ns = 0.0;
@@ -173,7 +173,7 @@ TEST(Sync, GatesOutliersAndCountsThem) {
     for (int k = 0; k < cfg.restart_after_gated; ++k, ++i) {
         clk.advance(0.1024);
         Beacon b = make_beacon(clk, kUtc0Ns + i * kBeaconNs, 20.0, 6.0, true);
-        b.timing.t_tx_ap_ns -= 1'000'000;  // AP clock stepped by 1 ms
+        b.timing.t_tx_ap -= hal::Duration{1'000'000};  // AP clock stepped by 1 ms
         last = sync.on_beacon(b.timing);
     }
     EXPECT_EQ(last, SyncOutcome::Started);
@@ -235,14 +235,14 @@ TEST(Sync, BeaconTimingFromTsfOrVendorIe) {
     b.tsf_us = 123456;
     auto t = engine::beacon_timing(b, m);
     ASSERT_TRUE(t);
-    EXPECT_EQ(t->t_tx_ap_ns, 123'456'500);
+    EXPECT_EQ(hal::to_ns(t->t_tx_ap), 123'456'500);
     ASSERT_TRUE(t->tx_sigma_ns);
     EXPECT_NEAR(*t->tx_sigma_ns, 288.675, 1e-3);
     EXPECT_EQ(hal::to_ns(t->t_rx_utc), kUtc0Ns + 1'000'000'000);
-    b.tx_time_ap_ns = 123'456'789;
+    b.t_tx_ap = hal::ap_tsf_from_ns(123'456'789);
     t = engine::beacon_timing(b, m);
     ASSERT_TRUE(t);
-    EXPECT_EQ(t->t_tx_ap_ns, 123'456'789);
+    EXPECT_EQ(hal::to_ns(t->t_tx_ap), 123'456'789);
     EXPECT_FALSE(t->tx_sigma_ns);
 }
 

@@ -38,7 +38,7 @@ struct World {
         const double prop_ns = ((rx - ap).norm() + nlos_m) / kC * 1e9;
         ApObservation o;
         o.device = dev;
-        o.t_tx_ap_ns = t_ns - kThetaNs - std::llround(theta_rel_ns);
+        o.t_tx_ap = hal::ap_tsf_from_ns(t_ns - kThetaNs - std::llround(theta_rel_ns));
         o.t_rx_utc = hal::utc_from_ns(t_ns + std::llround(prop_ns + sigma_t_ns * n01(rng)));
         o.t_rx_sigma_ns = std::sqrt(sigma_t_ns * sigma_t_ns + 2.0 / 12.0);
         o.tx_sigma_ns = 0.0;

@@ -319,7 +319,7 @@ TEST(WaplocSynced, RangesFromAHeldClocksFitCarryItsError) {
     EXPECT_DOUBLE_EQ(t.solution.clock_error_var_m2, sigma_m * sigma_m);
     engine::BeaconTiming b;
     b.t_rx_utc = hal::utc_from_ns(kUtc0Ns + 100'000'000'000);
-    b.t_tx_ap_ns = kUtc0Ns + 100'000'000'000 - 100;
+    b.t_tx_ap = hal::ap_tsf_from_ns(kUtc0Ns + 100'000'000'000 - 100);
     b.t_rx_sigma_ns = 6.0;
     const auto r = engine::synced_range(b, t.solution);
     ASSERT_TRUE(r);

@@ -56,7 +56,7 @@ double bound_m(const std::vector<double>& epochs_s, const Eigen::Vector3d& ap_m,
             o.t_rx_utc = hal::utc_from_ns(t_ns);
             o.t_rx_sigma_ns = kTimingSigmaNs;
             o.tx_sigma_ns = kTimingSigmaNs;
-            o.t_tx_ap_ns = t_ns;
+            o.t_tx_ap = hal::ap_tsf_from_ns(t_ns);
             o.rx_enu_m = walk_enu_m(epoch_s);
             o.rx_cov_enu_m2 = Eigen::Vector3d(kFixSigmaPerAxisM * kFixSigmaPerAxisM,
                                               kFixSigmaPerAxisM * kFixSigmaPerAxisM, 9.0)

@@ -74,8 +74,9 @@ struct Walk {
         const std::int64_t t_tx_utc = kUtc0Ns + std::llround(t_s * 1e9);
         const double range = (position(t_s) - aps[ap]).norm();
         const std::int64_t t_rx_utc = t_tx_utc + std::llround(range / kC * 1e9 + 3.0 * n01(rng));
-        b.tx_time_ap_ns = utc_clocks ? t_tx_utc - std::llround(utc_minus_ap_ns) : t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s);
-        b.tsf_us = static_cast<std::uint64_t>(*b.tx_time_ap_ns / 1000);
+        b.t_tx_ap = hal::ap_tsf_from_ns(utc_clocks ? t_tx_utc - std::llround(utc_minus_ap_ns)
+                                                   : t_tx_utc + 777'000'000'000 + std::llround(ppm[ap] * 1e3 * t_s));
+        b.tsf_us = static_cast<std::uint64_t>(hal::to_ns(*b.t_tx_ap) / 1000);
         b.t_rx = hal::mono_from_ns(t_rx_utc - mapping.offset_ns + 60'000);  // kernel: 60 us later
         if (with_timestamp) {
             hal::RadiotapTimestamp ts;

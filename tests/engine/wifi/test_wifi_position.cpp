@@ -95,7 +95,7 @@ TEST(WifiPosition, SyncedRangeRemovesTheClockOffset) {
     const double range_m = 42.0;
     const double prop_ns = range_m / engine::kSpeedOfLightMps * 1e9;
     b.t_rx_utc = hal::utc_from_ns(t + std::llround(prop_ns));
-    b.t_tx_ap_ns = t - clock.offset_ns - 12000;
+    b.t_tx_ap = hal::ap_tsf_from_ns(t - clock.offset_ns - 12000);
     b.t_rx_sigma_ns = 6.0;
     const auto r = engine::synced_range(b, clock, {}, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero());
     ASSERT_TRUE(r);

@@ -27,7 +27,7 @@ ApSample sample(const std::string& dev, std::int64_t t_s, const std::string& bss
 TEST(EvalAps, MetricsOverDeviceApSecondSamples) {
     const std::vector<ApTruth> aps = {{"02:5E:A0:01:00:01", {10.0, 0.0, 3.0}},
                                       {"02:5e:a0:01:00:02", {0.0, 0.0, 3.0}}};
-    // AP 1 (upper-case in the samples, as bssid_text writes): errors 3, 4 (dev a), 5 (dev b).
+    // AP 1 (upper-case in the samples, matched case-insensitively): errors 3, 4 (dev a), 5 (dev b).
     // The height never counts (7 m against 3 m).
     const std::vector<ApSample> samples = {
         sample("a", 100, "02:5E:A0:01:00:01", 13.0, 0.0, 2.0),

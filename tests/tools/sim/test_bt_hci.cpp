@@ -9,16 +9,9 @@ namespace bt = seampos::sim::bt;
 namespace {
 
 bt::BdAddr addr(const char* text) {
-    const auto a = bt::parse_bd_addr(text);
+    const auto a = bt::BdAddr::parse(text);
     EXPECT_TRUE(a.has_value()) << text;
     return a.value_or(bt::BdAddr{});
-}
-
-TEST(BtHci, BdAddrTextRoundTripAndRejectsBadText) {
-    EXPECT_EQ(bt::to_string(addr("00:5E:A0:00:00:0A")), "00:5E:A0:00:00:0A");
-    EXPECT_FALSE(bt::parse_bd_addr("00:5E:A0:00:00"));
-    EXPECT_FALSE(bt::parse_bd_addr("00:5E:A0:00:00:0A:"));
-    EXPECT_FALSE(bt::parse_bd_addr("zz:5E:A0:00:00:0A"));
 }
 
 TEST(BtHci, ConnectionCompleteIsH4EventWithLittleEndianFields) {

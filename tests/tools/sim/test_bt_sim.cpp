@@ -164,7 +164,7 @@ TEST(BtSim, WritesDecodableEventsThatFollowTheWalk) {
         if (r.data[1] == bt::kEvtVendor) {
             const auto rep = bt::parse_ranging_report(r.data.data() + 3, r.data.size() - 3);
             ASSERT_TRUE(rep);
-            peers_ranged.insert(bt::to_string(rep->peer));
+            peers_ranged.insert(seampos::hal::to_string(rep->peer));
         }
     }
     EXPECT_EQ(events[bt::kEvtConnectionComplete] - events[bt::kEvtDisconnectionComplete] >= 0, true);
@@ -202,10 +202,13 @@ std::string lower(std::string s) {
     return s;
 }
 std::uint16_t u16(const bt::Bytes& d, std::size_t at) { return static_cast<std::uint16_t>(d[at] | (d[at + 1] << 8)); }
+// The address as btmon prints it: upper case (hal::to_string writes lower case).
 std::string addr_at(const bt::Bytes& d, std::size_t at) {
     bt::BdAddr a;
     for (std::size_t i = 0; i < 6; ++i) a.octets[5 - i] = d[at + i];
-    return bt::to_string(a);
+    std::string s = seampos::hal::to_string(a);
+    for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return s;
 }
 const char* role_name(std::uint8_t r) { return r == 0 ? "Central (0x00)" : "Peripheral (0x01)"; }
 

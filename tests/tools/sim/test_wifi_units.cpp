@@ -100,7 +100,7 @@ TEST(WifiFrame, VendorIeAbsentOrForeignIsNotRead) {
 TEST(WifiFrame, MacParsingAndChannelPlan) {
     EXPECT_EQ(parse_mac("0a:Bc:00:ff:10:9F"), (MacAddress{0x0A, 0xBC, 0x00, 0xFF, 0x10, 0x9F}));
     EXPECT_THROW(parse_mac("0a:bc:00:ff:10"), std::invalid_argument);
-    EXPECT_THROW(parse_mac("0a-bc-00-ff-10-9f"), std::invalid_argument);
+    EXPECT_THROW(parse_mac("0a-bc:00:ff:10:9f"), std::invalid_argument);
     EXPECT_THROW(parse_mac("0g:bc:00:ff:10:9f"), std::invalid_argument);
     EXPECT_EQ(standard_channel_freq_mhz(1), 2412);
     EXPECT_EQ(standard_channel_freq_mhz(6), 2437);

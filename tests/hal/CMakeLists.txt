@@ -1,0 +1,3 @@
+add_executable(test_hal test_address.cpp test_time.cpp)
+target_link_libraries(test_hal PRIVATE seampos_hal seampos_test_support seampos_warnings)
+gtest_discover_tests(test_hal PROPERTIES LABELS unit)
