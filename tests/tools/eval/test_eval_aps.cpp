@@ -115,7 +115,7 @@ std::map<std::string, Eigen::Vector3d> square_of_aps() {
 std::vector<eval::HeardBeacon> five_rounds_of_beacons(double first_tx_s = 0.0) {
     std::vector<eval::HeardBeacon> heard;
     for (int k = 0; k < 5; ++k) {
-        const auto t_tx = sim::Scenario{}.utc_start_ns + std::llround((first_tx_s + 0.1 * k) * 1e9);
+        const auto t_tx = hal::ap_tsf_from_ns(sim::Scenario{}.utc_start_ns + std::llround((first_tx_s + 0.1 * k) * 1e9));
         for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412, false, t_tx});
     }
     return heard;
