@@ -8,6 +8,7 @@
 
 #include "daemon/apmap/ap_map.hpp"
 #include "daemon/config/table_reader.hpp"
+#include "hal/address.hpp"
 
 namespace seampos::daemon::config_detail {
 namespace {
@@ -66,7 +67,7 @@ void read_bssids(const TableReader& r, const toml::node& n, std::string_view key
     if (list == nullptr) r.fail(n, key, "expected an array of BSSIDs (\"aa:bb:cc:dd:ee:ff\")");
     out.clear();
     for (const toml::node& item : *list) {
-        const auto bssid = item.is_string() ? parse_bssid(item.as_string()->get()) : std::nullopt;
+        const auto bssid = item.is_string() ? hal::MacAddress::parse(item.as_string()->get()) : std::nullopt;
         if (!bssid) r.fail(item, key, "expected a BSSID such as \"aa:bb:cc:dd:ee:ff\"");
         out.push_back(*bssid);
     }

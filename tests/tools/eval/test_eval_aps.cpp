@@ -28,7 +28,7 @@ ApSample sample(const std::string& dev, std::int64_t t_s, const std::string& bss
 TEST(EvalAps, MetricsOverDeviceApSecondSamples) {
     const std::vector<ApTruth> aps = {{"02:5E:A0:01:00:01", {10.0, 0.0, 3.0}},
                                       {"02:5e:a0:01:00:02", {0.0, 0.0, 3.0}}};
-    // AP 1 (upper-case in the samples, as bssid_text writes): errors 3, 4 (dev a), 5 (dev b).
+    // AP 1 (upper-case in the samples, matched case-insensitively): errors 3, 4 (dev a), 5 (dev b).
     // The height never counts (7 m against 3 m).
     const std::vector<ApSample> samples = {
         sample("a", 100, "02:5E:A0:01:00:01", 13.0, 0.0, 2.0),
@@ -116,7 +116,7 @@ std::map<std::string, Eigen::Vector3d> square_of_aps() {
 std::vector<eval::HeardBeacon> five_rounds_of_beacons(double first_tx_s = 0.0) {
     std::vector<eval::HeardBeacon> heard;
     for (int k = 0; k < 5; ++k) {
-        const auto t_tx = sim::Scenario{}.utc_start_ns + std::llround((first_tx_s + 0.1 * k) * 1e9);
+        const auto t_tx = hal::ap_tsf_from_ns(sim::Scenario{}.utc_start_ns + std::llround((first_tx_s + 0.1 * k) * 1e9));
         for (const char* b : {"a1", "A2", "A3", "A4"}) heard.push_back({b, 2412, false, t_tx});
     }
     return heard;
