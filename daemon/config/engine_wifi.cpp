@@ -6,7 +6,6 @@
 // are still read, each with a warning naming its new key.
 #include <array>
 
-#include "daemon/apmap/ap_map.hpp"
 #include "daemon/config/table_reader.hpp"
 #include "hal/address.hpp"
 
