@@ -150,7 +150,7 @@ set(SEAMPOS_UNITY_SKIP_FILES_BUILTIN
     engine/wifi/waploc_problem.cpp
     engine/wifi/chain.cpp
     engine/wifi/chain_locate.cpp
-    engine/wifi/ftm/chain_ftm.cpp
+    engine/wifi/chain_ftm.cpp
 )
 
 function(_seampos_skip_unity_files target)

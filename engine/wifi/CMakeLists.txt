@@ -9,6 +9,6 @@ seampos_engine_library(seampos_engine_wifi
     sync.cpp
     waploc.cpp
     waploc_problem.cpp
-    ftm/chain_ftm.cpp
+    chain_ftm.cpp
     ftm/ftm_locator.cpp)
 target_link_libraries(seampos_engine_wifi PUBLIC seampos_engine_core)

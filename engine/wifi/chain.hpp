@@ -47,7 +47,7 @@ enum class RxTimestampClock : std::uint8_t {
 };
 const char* to_string(RxTimestampClock c);
 
-// FTM (802.11mc ranges; engine/wifi/ftm/chain_ftm.cpp, docs/wifi-ftm-engine.md).
+// FTM (802.11mc ranges; engine/wifi/chain_ftm.cpp, docs/wifi-ftm-engine.md).
 struct WifiFtmConfig {
     bool enabled = true;
     FtmLocatorConfig locator;
@@ -201,7 +201,7 @@ inline hal::CounterList list_counters(const WifiCounters& c) {
             {"clock_carries_dropped", c.clock_carries_dropped, "carried AP clocks a new window's first beacon contradicted"}};
 }
 
-// FTM's own counters (engine/wifi/ftm/chain_ftm.cpp).
+// FTM's own counters (engine/wifi/chain_ftm.cpp).
 struct FtmCounters {
     std::uint64_t ranges_used = 0;            // accepted (mapped to UTC, plausible)
     std::uint64_t rejected = 0;               // no clock mapping, or implausible range / spread
@@ -241,7 +241,7 @@ public:
     // become pseudoranges at the interpolated positions. Returns them for the
     // peer link (empty unless share_observations).
     std::vector<PeerApObservation> on_gnss_fix(const Fix& fix, const LocalFrame& frame);
-    // An FTM range (engine/wifi/ftm/chain_ftm.cpp): paired with the device's
+    // An FTM range (engine/wifi/chain_ftm.cpp): paired with the device's
     // position at its next GNSS fix; may give a WiFi fix from FTM ranges.
     WifiOutput on_range(const hal::WifiRange& range, const std::optional<ClockMapping>& mapping);
     // A peer's pseudorange (its position in WGS84, converted with `frame`).
@@ -298,7 +298,7 @@ private:
         std::deque<TimedFix> fixes;  // the latest two
         std::deque<WaitingBeacon> waiting;
         std::deque<RecentRange> recent;
-        FtmDeviceState ftm;          // engine/wifi/ftm/chain_ftm.cpp
+        FtmDeviceState ftm;          // engine/wifi/chain_ftm.cpp
         std::optional<std::int64_t> last_position_utc_ns;
         std::optional<Eigen::Vector2d> last_en_m;  // the latest fix of any source, a start
         double last_up_m = 0.0;                    // the latest GNSS height: the assumed one
@@ -331,7 +331,7 @@ private:
     void apply_loads(const LocalFrame& frame);
     void touch(ApRecord& record) { record.revision = ++revision_; }
 
-    // FTM (engine/wifi/ftm/chain_ftm.cpp)
+    // FTM (engine/wifi/chain_ftm.cpp)
     void ftm_on_gnss_fix(const std::string& device, const LocalFrame& frame);
     void ftm_pair(const std::string& device, const FtmRange& r, const TimedFix& before, const TimedFix& after);
     void ftm_publish(ApState& ap);

@@ -271,7 +271,7 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
     dev.fixes.push_back(now);
     while (dev.fixes.size() > 2) dev.fixes.pop_front();
     solve_changed();
-    ftm_on_gnss_fix(fix.device, frame);  // FTM ranges of this interval (engine/wifi/ftm/chain_ftm.cpp)
+    ftm_on_gnss_fix(fix.device, frame);  // FTM ranges of this interval (engine/wifi/chain_ftm.cpp)
     return shared;
 }
 
