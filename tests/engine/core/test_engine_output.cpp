@@ -210,7 +210,7 @@ TEST(EngineOutput, PeerMessagesComeInOrder) {
             b.device = "d0";
             b.bssid = ap_address(a);
             b.t_rx = mono_at(k * hal::kNsPerSecond + 400'000'000 + 100'000'000 * static_cast<std::int64_t>(a));
-            b.tx_time_ap_ns = 123'000'000 + k * hal::kNsPerSecond;
+            b.t_tx_ap = hal::ap_tsf_from_ns(123'000'000 + k * hal::kNsPerSecond);
             EXPECT_TRUE(e.on_measurement(b).peer_messages.empty());
         }
     }
