@@ -42,8 +42,14 @@ def main():
             print(f"{name}: missing {'after' if os.path.exists(pa) else 'before'}")
             failed += 1
             continue
+        try:
+            before_json, after_json = json.load(open(pa)), json.load(open(pb))
+        except json.JSONDecodeError as e:
+            print(f"{name}: not valid JSON ({e})")
+            failed += 1
+            continue
         out = []
-        diff(json.load(open(pa)), json.load(open(pb)), "", out)
+        diff(before_json, after_json, "", out)
         if out:
             failed += 1
             print(f"{name}: {len(out)} figures differ")
