@@ -211,7 +211,10 @@ std::size_t ApMapSync::commit(const engine::Engine& engine) {
 std::vector<ApMapEntry> ApMapSync::current(const engine::Engine& engine) const {
     const std::vector<ApMapEntry> base = stored();
     std::vector<ApMapEntry> live;
-    for (const auto& [bssid, r] : engine.wifi().aps()) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda below.
+    for (const auto& item : engine.wifi().aps()) {
+        const hal::MacAddress& bssid = item.first;
+        const engine::ApRecord& r = item.second;
         ApMapEntry e = entry_from_record(r, engine.frame());
         const bool in_store = std::any_of(base.begin(), base.end(),
                                           [&](const ApMapEntry& s) { return s.bssid == bssid; });
