@@ -142,7 +142,8 @@ void check_references(const Scenario& s, const std::string& where) {
             if (!ids.contains(id)) throw ScenarioError(where + ": bt.piconets: unknown device '" + id + "'");
         }
     }
-    for (const auto& [zone, model] : s.gnss.zones) {
+    for (const auto& zone_model : s.gnss.zones) {
+        const std::string& zone = zone_model.first;  // named: clang 14 cannot capture a structured binding
         const bool known = zone == "outdoor" || std::any_of(s.zones.begin(), s.zones.end(),
                                                             [&](const Zone& z) { return z.name == zone; });
         if (!known) throw ScenarioError(where + ": gnss.zone." + zone + ": no [[zone]] of that name");
