@@ -53,9 +53,12 @@ std::vector<std::uint8_t> ftm_pcap_packet(std::span<const std::uint8_t> message)
     // messages), hatype 824, no link-layer address, protocol NETLINK_GENERIC; big-endian.
     constexpr std::array<std::uint8_t, kCookedHeaderBytes> kHead{
         0, 4, kArphrdNetlink >> 8, kArphrdNetlink & 0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, NETLINK_GENERIC};
-    std::vector<std::uint8_t> out(kHead.size() + message.size());
-    std::copy(kHead.begin(), kHead.end(), out.begin());
-    std::copy(message.begin(), message.end(), out.begin() + static_cast<std::ptrdiff_t>(kHead.size()));
+    // Byte by byte: the block copies made GCC 12 at -O3 report false
+    // -Wnull-dereference / -Warray-bounds on the memmove it inlines.
+    std::vector<std::uint8_t> out;
+    out.reserve(kHead.size() + message.size());
+    for (const std::uint8_t b : kHead) out.push_back(b);
+    for (const std::uint8_t b : message) out.push_back(b);
     return out;
 }
 
