@@ -16,7 +16,11 @@ std::uint8_t checksum(std::string_view body) {
 std::string sentence(std::string_view body) {
     char tail[8];
     std::snprintf(tail, sizeof tail, "*%02X", checksum(body));
-    return "$" + std::string(body) + tail;
+    // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict on
+    // `"literal" + std::string` (GCC bug 105651).
+    std::string out;
+    out.reserve(1 + body.size() + 3);
+    return out.append("$").append(body).append(tail);
 }
 
 bool checksum_ok(std::string_view line) {

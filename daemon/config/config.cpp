@@ -21,10 +21,12 @@ using config_detail::TableReader;
 
 std::string message(const std::string& file, std::uint32_t line, const std::string& key,
                     const std::string& why) {
+    // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict on
+    // `"literal" + std::string` (GCC bug 105651).
     std::string m = file.empty() ? std::string("config") : file;
-    if (line > 0) m += ":" + std::to_string(line);
-    if (!key.empty()) m += ": key '" + key + "'";
-    return m + ": " + why;
+    if (line > 0) m.append(":").append(std::to_string(line));
+    if (!key.empty()) m.append(": key '").append(key).append("'");
+    return m.append(": ").append(why);
 }
 
 // The engine's own rules over its settings, named by the key that holds the

@@ -33,15 +33,24 @@ BdAddr get_addr(const std::uint8_t* p) {
     return a;
 }
 
+// The buffers are reserved before the first byte goes in: GCC 12 at -O3 reports
+// false -Warray-bounds / -Wstringop-overread on a vector grown from a braced
+// initialiser and then inserted into.
 Bytes command(std::uint16_t op, const Bytes& params) {
-    Bytes out{kH4Command};
+    Bytes out;
+    out.reserve(4 + params.size());
+    put_u8(out, kH4Command);
     put_le(out, op, 2);
     put_u8(out, static_cast<std::uint8_t>(params.size()));
     out.insert(out.end(), params.begin(), params.end());
     return out;
 }
 Bytes event(std::uint8_t code, const Bytes& params) {
-    Bytes out{kH4Event, code, static_cast<std::uint8_t>(params.size())};
+    Bytes out;
+    out.reserve(3 + params.size());
+    put_u8(out, kH4Event);
+    put_u8(out, code);
+    put_u8(out, static_cast<std::uint8_t>(params.size()));
     out.insert(out.end(), params.begin(), params.end());
     return out;
 }
