@@ -4,16 +4,20 @@
 Prints every JSON path whose value differs (numbers compared exactly: the
 evaluator prints doubles round-trip), a summary line per file, and exits 1
 when anything differs or a file is missing on one side.
-    bench/eval-compare.py BEFORE_DIR AFTER_DIR [--max-lines N]
+    bench/eval-compare.py BEFORE_DIR AFTER_DIR [--max-lines N] [--ignore KEY]...
+--ignore KEY leaves out every object key named KEY (a field one side adds).
 """
 import json
 import os
 import sys
 
 
+IGNORED = set()
+
+
 def diff(a, b, path, out):
     if isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
+        for k in sorted((set(a) | set(b)) - IGNORED):
             if k not in a or k not in b:
                 out.append(f"{path}/{k}: only in {'after' if k not in a else 'before'}")
             else:
@@ -28,11 +32,14 @@ def diff(a, b, path, out):
 
 
 def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    max_lines = 20
-    if "--max-lines" in sys.argv:
-        max_lines = int(sys.argv[sys.argv.index("--max-lines") + 1])
-        args.remove(str(max_lines))
+    args, max_lines, it = [], 20, iter(sys.argv[1:])
+    for a in it:
+        if a == "--max-lines":
+            max_lines = int(next(it))
+        elif a == "--ignore":
+            IGNORED.add(next(it))
+        else:
+            args.append(a)
     before, after = args
     names = sorted(set(os.listdir(before)) | set(os.listdir(after)))
     failed = 0

@@ -7,7 +7,8 @@
 #   bench/eval-compare.py before/ after/
 # sils-20-piconets (160 phones, 600 s) is shortened to SEAMPOS_SNAPSHOT_LONG_S
 # seconds (default 60) so a snapshot takes minutes, not an hour.
-# SEAMPOS_SNAPSHOT_SCENARIOS="a b" limits it to those bundled scenarios.
+# SEAMPOS_SNAPSHOT_SCENARIOS="a b" limits it to those bundled scenarios;
+# SEAMPOS_SNAPSHOT_EVAL_ARGS="--config F" passes options to every seampos eval.
 #   bench/eval-snapshot.sh BUILD_DIR OUT_DIR [SEED...]   (default seeds: 1 2)
 set -euo pipefail
 build=$1
@@ -35,7 +36,8 @@ for name in "${scenarios[@]}"; do
     for seed in "${seeds[@]}"; do
         rec="${work}/${name}-${seed}"
         "${seampos}" sim --scenario "${scenario}" --seed "${seed}" --out "${rec}" > /dev/null
-        "${seampos}" eval --json "${rec}" 2> "${work}/eval.err" |
+        # shellcheck disable=SC2086 # the options are words
+        "${seampos}" eval --json ${SEAMPOS_SNAPSHOT_EVAL_ARGS:-} "${rec}" 2> "${work}/eval.err" |
             /usr/bin/python3 -c 'import json, sys
 d = json.load(sys.stdin)
 for k in ("wall_s", "device_seconds_per_s"):

@@ -7,3 +7,6 @@ else()
 endif()
 set(SEAMPOS_CONFIG_DIR "${SEAMPOS_CONFIG_DIR}" PARENT_SCOPE)
 install(FILES seampos.toml DESTINATION ${SEAMPOS_CONFIG_DIR})
+# Deployment files (docs/configuration.md "Deployment files"): examples to copy
+# or pass to --config, not read by default.
+install(DIRECTORY deploy/ DESTINATION ${CMAKE_INSTALL_DATADIR}/seampos/config/deploy FILES_MATCHING PATTERN "*.toml")

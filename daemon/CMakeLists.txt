@@ -17,11 +17,9 @@ target_link_libraries(seampos_protocol
     PRIVATE seampos_warnings)
 target_compile_definitions(seampos_protocol PRIVATE SEAMPOS_REV="${SEAMPOS_REV}")
 
-add_library(seampos_daemon_lib STATIC
-    core/cli.cpp
-    core/daemon.cpp
-    core/event_loop.cpp
-    core/notify.cpp
+# seampos_daemon_config: the configuration file's parser alone, so `seampos eval`
+# configures its engines exactly as seamposd does from the same file.
+add_library(seampos_daemon_config STATIC
     config/config.cpp
     config/daemon_tables.cpp
     config/engine_core.cpp
@@ -30,11 +28,21 @@ add_library(seampos_daemon_lib STATIC
     config/engine_wifi.cpp
     config/sources.cpp
     config/table_reader.cpp
+)
+target_link_libraries(seampos_daemon_config
+    PUBLIC seampos_drivers seampos_engine tomlplusplus::tomlplusplus
+    PRIVATE seampos_warnings)
+
+add_library(seampos_daemon_lib STATIC
+    core/cli.cpp
+    core/daemon.cpp
+    core/event_loop.cpp
+    core/notify.cpp
     socket/client_server.cpp
     socket/listener.cpp
 )
 target_link_libraries(seampos_daemon_lib
-    PUBLIC seampos_protocol seampos_drivers seampos_engine spdlog::spdlog
+    PUBLIC seampos_daemon_config seampos_protocol seampos_drivers seampos_engine spdlog::spdlog
            tomlplusplus::tomlplusplus CLI11::CLI11 PkgConfig::SYSTEMD
     PRIVATE seampos_warnings)
 target_compile_definitions(seampos_daemon_lib PRIVATE SEAMPOS_REV="${SEAMPOS_REV}")

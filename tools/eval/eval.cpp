@@ -8,6 +8,7 @@
 #include <set>
 
 #include "tools/eval/eval_aps.hpp"
+#include "tools/eval/eval_config.hpp"
 #include "tools/eval/eval_metrics.hpp"
 #include "tools/eval/eval_replay.hpp"
 #include "tools/eval/eval_score.hpp"
@@ -174,51 +175,32 @@ bool wants_known_aps(const Inputs& in, const EvalOptions& options) {
     return false;
 }
 
-// A scenario whose AP clocks are synced to UTC is a deployment whose owner
-// knows it: the engine is configured with the discipline's σ (each setting's
-// error, and the white-FM wander until the next) and, when the clocks are set
-// again and again, its time constant. Clocks that all follow one reference
-// clock (Net-time) are, to the engine, set once (docs/eval.md).
-engine::SyncedApClocks synced_aps_of(const sim::Scenario& s) {
-    engine::SyncedApClocks out;
-    if (s.wifi.ap_clock != "synced") return out;
-    if (sim::follows_reference_clock(s.wifi)) {
-        // Every setting copies one reference clock, whose offset from UTC is static
-        // and whose drift runs on: to the engine, a clock set to UTC once.
-        out.offset_sigma_ns = std::max(1.0, s.wifi.ap_sync_sigma_ns);
-        // They copy it exactly (to 1 ns) at each setting, so they share its
-        // offset, and wander off it between settings.
-        out.shared_reference = true;
-        out.reference_sigma_ns = 1.0;
-        out.copy_interval_s = s.wifi.ap_resync_s;
-        return out;
-    }
-    const double wander_s2 = s.wifi.clock_noise.h0 * s.wifi.clock_noise.scale / 2.0 * s.wifi.ap_resync_s;
-    out.offset_sigma_ns = std::max(1.0, std::hypot(s.wifi.ap_sync_sigma_ns, std::sqrt(wander_s2) * 1e9));
-    out.correlation_s = s.wifi.ap_resync_s;
-    return out;
-}
-
-ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, std::optional<int> test) {
+// One run's engines: the evaluation's configuration (a config file, or the
+// oracle study), with the Table 4-1 test's protocol (reference policy and
+// count, resync) written over it when the run is one of those tests.
+ReplayOptions replay_options(const Inputs& in, const EvalOptions& options, const EvalEngineConfig& config,
+                             std::optional<int> test) {
     ReplayOptions r;
-    r.wifi = test ? engine::waploc_thesis_test(*test) : engine::WifiChainConfig{};
-    if (in.scenario) r.wifi.synced_aps = synced_aps_of(*in.scenario);
+    r.engine = config.engine;
+    if (test) r.engine.wifi = engine::waploc_thesis_test(*test, r.engine.wifi);
     r.ap_truth = in.noise.ap_truth;
     if (wants_known_aps(in, options) && in.manifest.origin) r.known_aps = in.aps;
     return r;
 }
 
 json wifi_config_json(const ReplayOptions& r, std::optional<int> test) {
-    const auto& l = r.wifi.locator;
+    const auto& w = r.engine.wifi;
+    const auto& l = w.locator;
     return {{"test", test ? json(*test) : json(nullptr)},
             {"policy", l.policy == engine::ReferencePolicy::KeepFirst ? "keep-first" : "replace-by-hdop"},
             {"max_references", l.max_references}, {"clock_window_s", l.clock_window_s},
-            {"resync_interval_s", r.wifi.sync.resync_interval_s}, {"known_aps", r.known_aps.size()},
-            {"synced_ap_sigma_ns", r.wifi.synced_aps.offset_sigma_ns},
-            {"synced_ap_correlation_s", r.wifi.synced_aps.correlation_s},
-            {"synced_ap_shared_reference", r.wifi.synced_aps.shared_reference},
-            {"synced_ap_reference_sigma_ns", r.wifi.synced_aps.reference_sigma_ns},
-            {"synced_ap_copy_interval_s", r.wifi.synced_aps.copy_interval_s}};
+            {"resync_interval_s", w.sync.resync_interval_s}, {"known_aps", r.known_aps.size()},
+            {"fix_error_correlation_s", l.fix_error_correlation_s},
+            {"synced_ap_sigma_ns", w.synced_aps.offset_sigma_ns},
+            {"synced_ap_correlation_s", w.synced_aps.correlation_s},
+            {"synced_ap_shared_reference", w.synced_aps.shared_reference},
+            {"synced_ap_reference_sigma_ns", w.synced_aps.reference_sigma_ns},
+            {"synced_ap_copy_interval_s", w.synced_aps.copy_interval_s}};
 }
 
 std::vector<ApSample> all_samples(const ReplayRun& run, std::vector<ApSample> DeviceRun::*which) {
@@ -235,20 +217,20 @@ json ap_json(const Inputs& in, const ReplayRun& run, const ReplayOptions& r, std
     json rows = json::array();
     for (const auto& row : m.rows) rows.push_back(to_json(row));
     return {{"config", wifi_config_json(r, test)}, {"ap_overall", to_json(m.overall)}, {"aps", rows},
-            {"ap_estimates_overall", to_json(e.overall)}};
+            {"ap_estimates_overall", to_json(e.overall)}, {"ap_final", to_json(ap_final(e))}};
 }
 
 // One replay per Table 4-1 test the rows name (the primary run when it is that
 // test with nothing overridden).
 json wifi_tests_json(const fs::path& dir, const Inputs& in, const EvalOptions& options,
-                     const json& primary_aps) {
+                     const EvalEngineConfig& config, const json& primary_aps) {
     json out = json::object();
     for (int n : thesis_tests(in)) {
         if (options.wifi_test == n && !options.max_references) {
             out[std::to_string(n)] = primary_aps;
             continue;
         }
-        const auto r = replay_options(in, options, n);
+        const auto r = replay_options(in, options, config, n);
         out[std::to_string(n)] = ap_json(in, replay_recording(dir, in.manifest, r), r, n);
     }
     return out;
@@ -266,16 +248,26 @@ json run_json(const Inputs& in, const ReplayRun& run, const ScoreCounts& counts,
             {"fixes_filtered", counts.filtered}, {"module_fixes", module_fixes}, {"ap_samples", samples}};
 }
 
+// The file's configuration, or with --oracle-config the scenario's generating
+// parameters written over it (a recording without scenario.toml has none).
+EvalEngineConfig engine_config(const Inputs& in, const EvalOptions& options) {
+    EvalEngineConfig config = load_eval_config(options.config_file);
+    if (!options.oracle_config) return config;
+    if (!in.scenario) throw std::runtime_error("--oracle-config: the recording has no scenario.toml to take the model from");
+    return oracle_config(std::move(config), *in.scenario);
+}
+
 }  // namespace
 
 json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
     const auto wall0 = std::chrono::steady_clock::now();
     const Inputs in = read_inputs(dir);
-    ReplayOptions primary = replay_options(in, options, options.wifi_test);
-    if (options.max_references) primary.wifi.locator.max_references = *options.max_references;
+    const EvalEngineConfig config = engine_config(in, options);
+    ReplayOptions primary = replay_options(in, options, config, options.wifi_test);
+    if (options.max_references) primary.engine.wifi.locator.max_references = *options.max_references;
     const ReplayRun run = replay_recording(dir, in.manifest, primary);
     NoiseModel noise = in.noise;
-    noise.wifi_device_bias = primary.wifi.position.estimate_device_bias;
+    noise.wifi_device_bias = primary.engine.wifi.position.estimate_device_bias;
     ScoreCounts counts, module_counts;
     const auto fixes = score_fixes(run, in.truth, noise, options.modules, counts);
     const auto module_fixes = score_fixes(run, in.truth, noise, options.modules, module_counts, FixSet::Modules);
@@ -283,13 +275,15 @@ json evaluate_recording(const fs::path& dir, const EvalOptions& options) {
 
     json out;
     out["scenario"] = scenario_json(in, dir);
+    out["engine_config"] = {{"source", config.source}, {"file", config.file}, {"warnings", config.warnings}};
     groups(fixes, module_fixes, epochs, in, options, out);
     const json primary_aps = ap_json(in, run, primary, options.wifi_test);
     out["wifi_config"] = primary_aps["config"];
     out["ap_overall"] = primary_aps["ap_overall"];
     out["ap_estimates_overall"] = primary_aps["ap_estimates_overall"];
+    out["ap_final"] = primary_aps["ap_final"];
     out["aps"] = primary_aps["aps"];
-    out["wifi_tests"] = wifi_tests_json(dir, in, options, primary_aps);
+    out["wifi_tests"] = wifi_tests_json(dir, in, options, config, primary_aps);
     out["thesis"] = in.scenario ? thesis_rows(in.scenario->thesis, out) : json::array();
     if (options.series) out["series"] = series_json(in, fixes, out["aps"]);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

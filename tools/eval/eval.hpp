@@ -22,6 +22,12 @@ struct EvalOptions {
     // The main run's reference positions per AP locator (3-32; empty: its
     // config's). The Table 4-1 test runs keep their own (3 or 7).
     std::optional<std::size_t> max_references;
+    // The engines' configuration file (seamposd's format); empty: the shipped
+    // config/seampos.toml. Nothing else configures them (eval_config.hpp).
+    std::optional<std::filesystem::path> config_file;
+    // The matched-model study: the scenario's generating parameters written
+    // over the file's. Reported as such ("engine_config.source" = "oracle").
+    bool oracle_config = false;
 };
 
 // The evaluation as one JSON object. Keys (docs/eval.md): scenario, overall,

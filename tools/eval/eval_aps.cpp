@@ -167,6 +167,34 @@ nlohmann::json to_json(const ApOverall& o) {
             {"aps", o.aps}, {"unknown_samples", o.unknown_samples}};
 }
 
+ApFinal ap_final(const ApMetrics& estimates) {
+    ApFinal f;
+    f.aps = estimates.rows.size();
+    std::vector<double> errors;
+    for (const auto& r : estimates.rows) {
+        f.errors_m.push_back(r.final_error_m);
+        if (!r.final_error_m) continue;
+        errors.push_back(*r.final_error_m);
+        f.ap_error_max_m = std::max(f.ap_error_max_m.value_or(0.0), *r.final_error_m);
+    }
+    f.solved = errors.size();
+    const Stats st = stats(errors);
+    f.ap_error_mean_m = st.mean;
+    f.ap_error_std_m = st.stdev;
+    f.ap_error_rmse_m = st.rmse;
+    return f;
+}
+
+nlohmann::json to_json(const ApFinal& f) {
+    nlohmann::json errors = nlohmann::json::array();
+    for (const auto& e : f.errors_m) errors.push_back(opt(e));
+    return {{"ap_error_mean_m", opt(f.ap_error_mean_m)}, {"ap_error_std_m", opt(f.ap_error_std_m)},
+            {"ap_error_rmse_m", opt(f.ap_error_rmse_m)}, {"ap_error_max_m", opt(f.ap_error_max_m)},
+            {"errors_m", errors}, {"solved", f.solved}, {"aps", f.aps},
+            {"availability", f.aps > 0 ? nlohmann::json(static_cast<double>(f.solved) / static_cast<double>(f.aps))
+                                       : nlohmann::json(nullptr)}};
+}
+
 std::optional<int> thesis_test_of(const std::string& label) {
     static const std::regex re(R"((^|[^A-Za-z])test ([1-4])($|[^0-9]))", std::regex::icase);
     std::smatch m;

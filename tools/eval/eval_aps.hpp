@@ -67,6 +67,20 @@ struct ApMetrics {
     ApOverall overall;
 };
 
+// The thesis's Table 4-1 statistic: one final estimate per AP (ApRow::
+// final_error_m), mean and sample std over the APs of aps.csv, every AP with
+// an estimate counted whether or not it counts as located; `solved` of `aps`
+// have one (the availability beside it). The within-run std over (device, AP,
+// second) samples is ApOverall's.
+struct ApFinal {
+    std::optional<double> ap_error_mean_m, ap_error_std_m, ap_error_rmse_m, ap_error_max_m;
+    std::vector<std::optional<double>> errors_m;  // per AP, aps.csv order; empty: no estimate
+    std::size_t solved = 0;
+    std::size_t aps = 0;
+};
+ApFinal ap_final(const ApMetrics& estimates);
+nlohmann::json to_json(const ApFinal& f);
+
 // t0_ns: the recording's first truth time (for first_location_s).
 ApMetrics ap_metrics(const std::vector<ApSample>& samples, const std::vector<ApTruth>& aps,
                      std::int64_t t0_ns);

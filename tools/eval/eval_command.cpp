@@ -19,6 +19,8 @@ struct EvalArgs {
     int wifi_test = 0;  // 0: the engine's default WiFi config
     bool known_aps = false;
     std::size_t max_references = 0;  // 0: the config's
+    std::string config;  // empty: the shipped config/seampos.toml
+    bool oracle_config = false;
 };
 
 std::vector<std::string> split_modules(const std::string& list) {
@@ -38,7 +40,11 @@ int run_eval(const EvalArgs& args) {
     if (args.wifi_test != 0) options.wifi_test = args.wifi_test;
     options.known_aps = args.known_aps;
     if (args.max_references != 0) options.max_references = args.max_references;
+    if (!args.config.empty()) options.config_file = args.config;
+    options.oracle_config = args.oracle_config;
     const auto evaluation = eval::evaluate_recording(args.dir, options);
+    // On stderr, so --json's stdout stays one JSON object.
+    for (const auto& w : evaluation["engine_config"]["warnings"]) std::cerr << w.get<std::string>() << "\n";
     if (args.json) {
         std::cout << evaluation.dump(2) << "\n";
     } else {
@@ -66,6 +72,12 @@ Subcommand add_eval_command(CLI::App& app) {
     s.app->add_option("--max-references", args->max_references,
                       "reference positions per AP locator in the main run (3-32; the Table 4-1 test runs keep theirs)")
         ->check(CLI::Range(3, static_cast<int>(engine::kMaxApReferences)));
+    s.app->add_option("--config", args->config,
+                      "configure the engines from this seamposd config file (default: the shipped config/seampos.toml)")
+        ->check(CLI::ExistingFile);
+    s.app->add_flag("--oracle-config", args->oracle_config,
+                    "matched-model study: write the scenario's generating parameters into the engines' config "
+                    "(never the headline; docs/eval.md)");
     s.run = [args] { return run_eval(*args); };
     return s;
 }

@@ -241,12 +241,13 @@ ReplayRun replay_recording(const fs::path& dir, const drivers::replay::Manifest&
     ReplayRun run;
     InProcessPeerBus bus;
     std::vector<Device> devices(manifest.devices.size());
-    engine::EngineConfig config;
+    engine::EngineConfig config = options.engine;
+    // The frame is a choice of coordinates, not information: the manifest's
+    // origin makes the engine's ENU truth's ENU, so fixes score without a conversion.
     if (manifest.origin) {
         config.origin = engine::Geodetic{manifest.origin->lat_deg, manifest.origin->lon_deg, manifest.origin->h_m};
     }
-    config.wifi = options.wifi;
-    const auto window_ns = std::llround(options.wifi.position_window_s * 1e9);
+    const auto window_ns = std::llround(config.wifi.position_window_s * 1e9);
     for (std::size_t i = 0; i < devices.size(); ++i) {
         drivers::replay::ReplayOptions source_options;
         source_options.fast = true;

@@ -52,7 +52,9 @@ struct ReplayRun {
 };
 
 struct ReplayOptions {
-    engine::WifiChainConfig wifi;                  // EngineConfig::wifi of every engine
+    // Every engine's configuration (tools/eval/eval_config.hpp: from a config
+    // file); its origin is replaced by the manifest's.
+    engine::EngineConfig engine;
     std::map<std::string, Eigen::Vector3d> ap_truth;  // upper-case bssid → true ENU (for bounds)
     // Given to every engine through Engine::load_ap before the replay ("known
     // APs", thesis §3.5.2), converted to WGS84 with the manifest origin.

@@ -27,6 +27,17 @@ std::pair<nlohmann::json, std::string> ap_metric(const nlohmann::json& overall, 
     return {v, where + ", over " + std::to_string(overall.value("samples", 0)) + " (device, AP, second) samples"};
 }
 
+// An AP figure as the thesis computes it: over every AP's final estimate
+// ("ap_final"), located or not.
+std::pair<nlohmann::json, std::string> ap_final_metric(const nlohmann::json& final_, const std::string& metric,
+                                                       const std::string& where) {
+    if (!final_.is_object() || !final_.contains(metric)) return {nullptr, "unknown AP metric"};
+    const auto& v = final_[metric];
+    if (v.is_null()) return {nullptr, where + ": no AP estimate"};
+    return {v, where + ", over the final estimates of " + std::to_string(final_.value("solved", 0)) + " of " +
+                   std::to_string(final_.value("aps", 0)) + " APs"};
+}
+
 // The evaluation a row reads: the Table 4-1 test run its label names, else the main run.
 const nlohmann::json* ap_run_of(const nlohmann::json& evaluation, const std::string& label, std::string& where) {
     if (auto n = thesis_test_of(label)) {
@@ -56,6 +67,10 @@ const nlohmann::json* group_of(const nlohmann::json& evaluation, const std::stri
 std::pair<nlohmann::json, std::string> resolve_metric(const nlohmann::json& evaluation,
                                                       const std::string& metric) {
     if (metric.rfind("ap_", 0) == 0) {
+        // The thesis's statistics (final estimates, all APs) where ap_final has
+        // them; the bound and sample figures are ap_overall's.
+        const auto& final_ = evaluation.value("ap_final", nlohmann::json::object());
+        if (final_.contains(metric)) return ap_final_metric(final_, metric, "main run");
         return ap_metric(evaluation.value("ap_overall", nlohmann::json::object()), metric, "main run");
     }
     const auto parts = split_dots(metric);
@@ -84,14 +99,21 @@ nlohmann::json thesis_rows(const std::vector<sim::ThesisRow>& rows, const nlohma
     auto out = nlohmann::json::array();
     for (const auto& r : rows) {
         nlohmann::json ours, crlb, ratio;
+        nlohmann::json extra = nlohmann::json::object();
         std::string note;
         if (r.metric.rfind("ap_", 0) == 0) {
             std::string where;
             const auto* run = ap_run_of(evaluation, r.label, where);
             const auto& overall = run->value("ap_overall", nlohmann::json::object());
-            std::tie(ours, note) = ap_metric(overall, r.metric, where);
+            const auto& final_ = run->value("ap_final", nlohmann::json::object());
+            std::tie(ours, note) = ap_final_metric(final_, r.metric, where);
             crlb = overall.value("ap_crlb_m", nlohmann::json(nullptr));
             ratio = overall.value("ap_crlb_ratio", nlohmann::json(nullptr));
+            // Beside the thesis's statistic: the APs that count as located,
+            // scored over (device, AP, second) samples, and that std within the run.
+            extra = {{"availability", final_.value("availability", nlohmann::json(nullptr))},
+                     {"located_only", ap_metric(overall, r.metric, where).first},
+                     {"within_run_std_m", overall.value("ap_error_std_m", nlohmann::json(nullptr))}};
         } else {
             std::tie(ours, note) = resolve_metric(evaluation, r.metric);
             if (const auto* g = group_of(evaluation, r.metric)) {
@@ -99,8 +121,10 @@ nlohmann::json thesis_rows(const std::vector<sim::ThesisRow>& rows, const nlohma
                 ratio = g->value("crlb_ratio", nlohmann::json(nullptr));
             }
         }
-        out.push_back({{"label", r.label}, {"metric", r.metric}, {"thesis", r.value}, {"ours", ours},
-                       {"crlb", crlb}, {"ratio", ratio}, {"note", note}});
+        nlohmann::json row = {{"label", r.label}, {"metric", r.metric}, {"thesis", r.value}, {"ours", ours},
+                              {"crlb", crlb}, {"ratio", ratio}, {"note", note}};
+        row.update(extra);
+        out.push_back(std::move(row));
     }
     return out;
 }

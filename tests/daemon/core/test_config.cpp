@@ -424,3 +424,23 @@ TEST(ConfigWifi, ApMapOnTheCommandLine) {
     EXPECT_EQ(c.daemon.ap_map, "");
     EXPECT_TRUE(c.daemon.ap_map_given);
 }
+
+// The deployment files under config/deploy/ parse, set what they say, and
+// leave every other key at the shipped default.
+TEST(ConfigDeploy, DeploymentFilesParseAndChangeOnlyTheSyncedAps) {
+    const auto dir = std::filesystem::path(SEAMPOS_SOURCE_DIR) / "config" / "deploy";
+    int files = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        if (entry.path().extension() != ".toml") continue;
+        ++files;
+        const Config c = seampos::daemon::load_config(entry.path());
+        EXPECT_TRUE(c.warnings.empty()) << entry.path();
+        EXPECT_GT(c.engine.wifi.synced_aps.offset_sigma_ns, 0.0) << entry.path();
+        Config rest = c;
+        rest.engine.wifi.synced_aps = Config{}.engine.wifi.synced_aps;
+        EXPECT_EQ(rest.engine.wifi.locator.fix_error_correlation_s,
+                  Config{}.engine.wifi.locator.fix_error_correlation_s) << entry.path();
+        EXPECT_EQ(rest.daemon.socket, Config{}.daemon.socket) << entry.path();
+    }
+    EXPECT_GE(files, 2);
+}

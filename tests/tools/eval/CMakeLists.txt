@@ -12,3 +12,10 @@ target_link_libraries(test_eval_wifi PRIVATE seampos_eval seampos_test_support s
 # (about 55 s each under ASan; docs/ci.md).
 add_test(NAME EvalWifi COMMAND test_eval_wifi)
 set_tests_properties(EvalWifi PROPERTIES LABELS integration)
+
+# Eval's engines are configured from a config file only: rewriting a
+# recording's generating model changes no estimate (four evaluations, one process).
+add_executable(test_eval_config test_eval_config.cpp)
+target_link_libraries(test_eval_config PRIVATE seampos_eval seampos_test_support seampos_warnings)
+add_test(NAME EvalConfiguredAsDeployed COMMAND test_eval_config)
+set_tests_properties(EvalConfiguredAsDeployed PROPERTIES LABELS integration)

@@ -201,8 +201,12 @@ TEST(EvalThesis, RowsReadTheirTestRunAndCarryTheBound) {
     e["overall"] = {{"std_m", 1.0}, {"crlb_rmse_m", 0.5}, {"crlb_ratio", 1.1}};
     e["by_module"]["wifi"] = {{"std_m", 4.0}, {"crlb_rmse_m", 2.0}, {"crlb_ratio", 1.4}};
     e["ap_overall"] = {{"ap_error_mean_m", 9.0}, {"ap_crlb_m", 3.0}, {"ap_crlb_ratio", 2.0}, {"samples", 10}};
-    e["wifi_tests"]["2"]["ap_overall"] = {{"ap_error_mean_m", 7.0}, {"ap_error_std_m", nullptr},
-                                          {"ap_crlb_m", 1.5}, {"ap_crlb_ratio", 1.2}, {"samples", 0}};
+    e["ap_final"] = {{"ap_error_mean_m", 9.5}, {"solved", 3}, {"aps", 4}, {"availability", 0.75}};
+    e["wifi_tests"]["2"]["ap_overall"] = {{"ap_error_mean_m", 7.0}, {"ap_error_std_m", 0.5},
+                                          {"ap_crlb_m", 1.5}, {"ap_crlb_ratio", 1.2}, {"samples", 3}};
+    // The thesis's statistic: over the APs' final estimates, the std one of them missing.
+    e["wifi_tests"]["2"]["ap_final"] = {{"ap_error_mean_m", 8.0}, {"ap_error_std_m", nullptr},
+                                        {"solved", 1}, {"aps", 4}, {"availability", 0.25}};
     const std::vector<sim::ThesisRow> rows = {{"single phone, test 2, GNSS time", "ap_error_mean_m", 12.5},
                                               {"single phone, test 2, GNSS time", "ap_error_std_m", 4.6},
                                               {"single phone, test 3, GNSS time", "ap_error_mean_m", 6.3},
@@ -210,16 +214,20 @@ TEST(EvalThesis, RowsReadTheirTestRunAndCarryTheBound) {
                                               {"4 known APs", "by_module.sils.std_m", 5.2}};
     const json t = eval::thesis_rows(rows, e);
     ASSERT_EQ(t.size(), rows.size());
-    EXPECT_DOUBLE_EQ(t[0]["ours"].get<double>(), 7.0);
+    EXPECT_DOUBLE_EQ(t[0]["ours"].get<double>(), 8.0);
+    EXPECT_DOUBLE_EQ(t[0]["located_only"].get<double>(), 7.0);
+    EXPECT_DOUBLE_EQ(t[0]["within_run_std_m"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(t[0]["availability"].get<double>(), 0.25);
     EXPECT_DOUBLE_EQ(t[0]["crlb"].get<double>(), 1.5);
     EXPECT_DOUBLE_EQ(t[0]["ratio"].get<double>(), 1.2);
     EXPECT_TRUE(t[1]["ours"].is_null());
-    EXPECT_DOUBLE_EQ(t[2]["ours"].get<double>(), 9.0);  // no test-3 run: the main run
+    EXPECT_DOUBLE_EQ(t[2]["ours"].get<double>(), 9.5);  // no test-3 run: the main run
     EXPECT_DOUBLE_EQ(t[3]["ours"].get<double>(), 4.0);
     EXPECT_DOUBLE_EQ(t[3]["crlb"].get<double>(), 2.0);
     EXPECT_DOUBLE_EQ(t[3]["ratio"].get<double>(), 1.4);
     EXPECT_TRUE(t[4]["ours"].is_null());
     EXPECT_EQ(eval::resolve_metric(e, "ap_crlb_ratio").first.get<double>(), 2.0);
+    EXPECT_EQ(eval::resolve_metric(e, "ap_error_mean_m").first.get<double>(), 9.5);
 }
 
 }  // namespace

@@ -154,11 +154,36 @@ json evaluate_single(const char* scenario, double duration_s) {
 // ... past APs whose clocks are set to GNSS time every 10 s (Table 4-1 tests 3-4).
 json evaluate_resynced_single(double duration_s) { return evaluate_single("table4-1-single-gnss-resynced", duration_s); }
 
-// A scenario whose AP clocks are set to UTC configures the engine as their
-// owner would: the setting's error with the white-FM wander until the next
-// setting (6 ns and 7.28 ns at 10 s), and the resync interval as the time constant.
-TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
+// The evaluation of the first duration_s of one phone's walk, its engines
+// configured with the scenario's generating model (--oracle-config).
+json evaluate_single_oracle(const char* scenario, double duration_s) {
+    test::EvalTempDir dir;
+    sim::Scenario s = sim::load_scenario(sim::find_scenario(scenario));
+    s.duration_s = duration_s;
+    sim::simulate(s, {}, dir.path() / "rec");
+    eval::EvalOptions options;
+    options.oracle_config = true;
+    return eval::evaluate_recording(dir.path() / "rec", options);
+}
+
+// As deployed, the engines know nothing of the recording's AP clocks: the
+// shipped config/seampos.toml declares no AP synced, even where the
+// simulator synced them to UTC.
+TEST(EvalWifiOptions, EnginesAreConfiguredFromTheShippedFile) {
     const json e = evaluate_resynced_single(20.0);
+    EXPECT_EQ(e["engine_config"]["source"], "shipped");
+    EXPECT_EQ(e["engine_config"]["file"], "config/seampos.toml");
+    EXPECT_EQ(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), 0.0);
+    EXPECT_EQ(e["wifi_config"]["fix_error_correlation_s"].get<double>(),
+              engine::ApLocatorConfig{}.fix_error_correlation_s);
+}
+
+// The oracle study writes the generating model in: the setting's error with
+// the white-FM wander until the next setting (6 ns and 7.28 ns at 10 s), and
+// the resync interval as the time constant.
+TEST(EvalWifiOptions, OracleConfigWritesTheSyncedClocksModel) {
+    const json e = evaluate_single_oracle("table4-1-single-gnss-resynced", 20.0);
+    EXPECT_EQ(e["engine_config"]["source"], "oracle");
     const double want = std::hypot(6.0, std::sqrt(1.06e-17 / 2.0 * 10.0) * 1e9);
     EXPECT_NEAR(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), want, 1e-6);
     for (const char* t : {"3", "4"}) {
@@ -168,12 +193,11 @@ TEST(EvalWifiOptions, SyncedApClocksConfigureEveryRun) {
     }
 }
 
-// Net-time: APs set every 10 s to one reference clock copy its static offset
-// from UTC and its drift, so the engine takes them as set once, to the
-// reference's 58.7 ns, not as held on UTC between settings. They copy it
-// every 10 s to 1 ns, and depart from it in between; copied once, at 0 s.
-TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
-    const json e = evaluate_single("table4-1-single-network-resynced", 20.0);
+// Net-time under the oracle: APs set every 10 s to one reference clock copy
+// its static offset from UTC and its drift, so they are a clock set once, to
+// the reference's 58.7 ns; they copy it every 10 s to 1 ns; copied once, at 0 s.
+TEST(EvalWifiOptions, OracleConfigTakesOneNetworkReferenceAsAClockSetOnce) {
+    const json e = evaluate_single_oracle("table4-1-single-network-resynced", 20.0);
     EXPECT_DOUBLE_EQ(e["wifi_config"]["synced_ap_sigma_ns"].get<double>(), 58.7);
     for (const char* t : {"3", "4"}) {
         ASSERT_TRUE(e["wifi_tests"].contains(t)) << t;
@@ -183,7 +207,7 @@ TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
         EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_reference_sigma_ns"].get<double>(), 1.0) << t;
         EXPECT_DOUBLE_EQ(e["wifi_tests"][t]["config"]["synced_ap_copy_interval_s"].get<double>(), 10.0) << t;
     }
-    const json once = evaluate_single("table4-1-single-network-synced", 20.0);
+    const json once = evaluate_single_oracle("table4-1-single-network-synced", 20.0);
     EXPECT_DOUBLE_EQ(once["wifi_config"]["synced_ap_copy_interval_s"].get<double>(), 0.0);
 }
 
@@ -191,8 +215,10 @@ TEST(EvalWifiOptions, ClocksOnOneNetworkReferenceConfigureAClockSetOnce) {
 // keep-first window places the four APs at about 160 s, and the window
 // restarts 30 s later with nothing handed on; the record keeps its location,
 // and the fresh window's bound (hundreds of metres) is not that location's.
+// Under the oracle study, whose engines know the clocks are synced: as
+// deployed (nothing synced) keep-first's three references locate nothing here.
 TEST(EvalWifiOptions, ALocationKeepsTheBoundOfTheStateThatPlacedIt) {
-    const json e = evaluate_resynced_single(230.0);
+    const json e = evaluate_single_oracle("table4-1-single-gnss-resynced", 230.0);
     const json& aps = e["wifi_tests"]["3"]["aps"];
     int located = 0;
     for (const auto& ap : aps) {
