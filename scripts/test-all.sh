@@ -36,6 +36,12 @@ run_preset ci-asan
 run_preset ci-fuzz
 echo "==> stage times so far (all of them end up in ${times_file})"
 cat "${times_file}"
-# The full suite last, so its summary is the closing line.
+# The full suite, then the accuracy report's smoke run.
 run_preset ci-default
+# The accuracy report's script on two held-out seeds, scenarios cut to 90 s,
+# so bench/accuracy-report.sh cannot rot (docs/results/accuracy.md is its full run).
+echo "==> accuracy report, smoke run"
+stage accuracy-smoke bench/accuracy-report.sh build/ci-default --seeds "1001 1002" --max-duration 90 \
+    --jobs "${jobs}" --out build/accuracy-smoke.md
+grep -q '^| table4-1-four-gnss ' build/accuracy-smoke.md
 printf '%-16s %5d s\n' total "${SECONDS}" >> "${times_file}"
