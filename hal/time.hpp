@@ -61,5 +61,13 @@ inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 constexpr double seconds_of(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
 // Seconds from from_ns to to_ns (negative when to_ns is earlier).
 constexpr double seconds_between(std::int64_t from_ns, std::int64_t to_ns) { return seconds_of(to_ns - from_ns); }
+// The same for typed spans and time points: the integer nanoseconds are taken
+// first, so the double is exactly the one of the int64 forms. Two time points
+// must share a clock: seconds between a MonoTime and a UtcTime do not compile.
+constexpr double seconds_of(Duration dt) { return seconds_of(dt.count()); }
+template <class Clock>
+constexpr double seconds_between(std::chrono::time_point<Clock> from, std::chrono::time_point<Clock> to) {
+    return seconds_between(to_ns(from), to_ns(to));
+}
 
 }  // namespace seampos::hal

@@ -20,7 +20,7 @@ constexpr std::int64_t kMonoMaxNs = std::int64_t{1} << 60;
 constexpr std::int64_t kUtcMinNs = 315'964'800 * kNs;
 constexpr std::int64_t kUtcMaxNs = 7'258'118'400 * kNs;
 
-bool plausible_mono(std::int64_t t_ns) { return t_ns >= 0 && t_ns <= kMonoMaxNs; }
+bool plausible_mono(hal::MonoTime t) { return hal::to_ns(t) >= 0 && hal::to_ns(t) <= kMonoMaxNs; }
 
 // Floor division, so times before 1970 (or a device's negative monotonic
 // readings in tests) still label the second they fall in.
@@ -43,32 +43,32 @@ bool at_day_boundary(std::int64_t label_s) {
 
 ClockMapper::ClockMapper(ClockMapperConfig config) : config_(config) {}
 
-void ClockMapper::note_event(std::int64_t t_ns) {
-    t_last_event_ns_ = t_last_event_ns_ ? std::max(*t_last_event_ns_, t_ns) : t_ns;
+void ClockMapper::note_event(hal::MonoTime t) {
+    t_last_event_ = t_last_event_ ? std::max(*t_last_event_, t) : t;
 }
 
 void ClockMapper::fold_offset() {
     const auto whole = static_cast<std::int64_t>(std::llround(x_(0)));
-    anchor_utc_ns_ += whole;
+    anchor_utc_ += hal::Duration{whole};
     x_(0) -= static_cast<double>(whole);
 }
 
-void ClockMapper::predict_to(std::int64_t t_ns) {
-    const std::int64_t dt_ns = t_ns - t_k_ns_;
-    if (dt_ns == 0) return;
-    const double dt_s = hal::seconds_of(dt_ns);
+void ClockMapper::predict_to(hal::MonoTime t) {
+    const hal::Duration dt = t - t_k_;
+    if (dt == hal::Duration::zero()) return;
+    const double dt_s = hal::seconds_of(dt);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
     p_ = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
-    anchor_utc_ns_ += dt_ns;  // the anchor follows t_k, so x_(0) stays a small residual
-    t_k_ns_ = t_ns;
+    anchor_utc_ += dt;  // the anchor follows t_k, so x_(0) stays a small residual
+    t_k_ = t;
     fold_offset();
 }
 
 // z − h(x) for an observed UTC time at t_k: integer parts first, so the double
 // only ever holds the residual.
-double ClockMapper::innovation_ns(std::int64_t z_utc_ns) const {
-    return static_cast<double>(z_utc_ns - anchor_utc_ns_) - clock_model::measurement(x_);
+double ClockMapper::innovation_ns(hal::UtcTime z_utc) const {
+    return static_cast<double>((z_utc - anchor_utc_).count()) - clock_model::measurement(x_);
 }
 
 // Gated Kalman update (engine/estimation/kalman.hpp); false when gated.
@@ -81,40 +81,39 @@ bool ClockMapper::update(double innovation, double r_ns2) {
     return true;
 }
 
-double ClockMapper::predicted_sigma_ns(std::int64_t t_ns) const {
-    const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
+double ClockMapper::predicted_sigma_ns(hal::MonoTime t) const {
+    const double dt_s = hal::seconds_of(t - t_k_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     const Eigen::Matrix2d p = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
     return std::sqrt(std::max(p(0, 0), 0.0));
 }
 
-std::optional<std::int64_t> ClockMapper::predicted_label(std::int64_t t_ns) const {
-    if (mode_ != Mode::Pps || predicted_sigma_ns(t_ns) > config_.label_sigma_max_ns) {
+std::optional<std::int64_t> ClockMapper::predicted_label(hal::MonoTime t) const {
+    if (mode_ != Mode::Pps || predicted_sigma_ns(t) > config_.label_sigma_max_ns) {
         return std::nullopt;
     }
-    const std::int64_t dt_ns = t_ns - t_k_ns_;
-    const double residual_ns = x_(0) + x_(1) * hal::seconds_of(dt_ns);
-    return round_to_second(anchor_utc_ns_ + dt_ns + std::llround(residual_ns));
+    const hal::Duration dt = t - t_k_;
+    const double residual_ns = x_(0) + x_(1) * hal::seconds_of(dt);
+    return round_to_second(hal::to_ns(anchor_utc_ + dt) + std::llround(residual_ns));
 }
 
 // Re-initialises the offset on a labelled edge; a rate learnt before (from
 // NMEA, or from PPS before an unlock) is kept, since latency does not bias it.
-void ClockMapper::start_pps(std::int64_t t_ns, std::int64_t label_s) {
-    reanchor(t_ns, label_s * kNs, config_.pps_sigma_ns, Mode::Pps);
+void ClockMapper::start_pps(hal::MonoTime t, std::int64_t label_s) {
+    reanchor(t, hal::utc_from_ns(label_s * kNs), config_.pps_sigma_ns, Mode::Pps);
 }
 
-// Restarts the offset at `anchor_utc_ns` observed at `t_ns` (sigma `offset_sigma_ns`),
-// keeping a rate already learnt (predicted to t_ns) or starting it at zero.
-void ClockMapper::reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns,
-                           Mode mode) {
+// Restarts the offset at `anchor_utc` observed at `t` (sigma `offset_sigma_ns`),
+// keeping a rate already learnt (predicted to t) or starting it at zero.
+void ClockMapper::reanchor(hal::MonoTime t, hal::UtcTime anchor_utc, double offset_sigma_ns, Mode mode) {
     if (rate_known_) {
-        predict_to(t_ns);
+        predict_to(t);
     } else {
         x_(1) = 0.0;
         p_(1, 1) = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
     }
-    t_k_ns_ = t_ns;
-    anchor_utc_ns_ = anchor_utc_ns;
+    t_k_ = t;
+    anchor_utc_ = anchor_utc;
     x_(0) = 0.0;
     p_(0, 0) = offset_sigma_ns * offset_sigma_ns;
     p_(0, 1) = p_(1, 0) = 0.0;
@@ -124,19 +123,19 @@ void ClockMapper::reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double
 }
 
 // False when the edge was gated.
-bool ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
+bool ClockMapper::pps_update(hal::MonoTime t, std::int64_t label_s) {
     if (mode_ != Mode::Pps) {
-        start_pps(t_ns, label_s);
+        start_pps(t, label_s);
         return true;
     }
-    predict_to(t_ns);
+    predict_to(t);
     const double r = config_.pps_sigma_ns * config_.pps_sigma_ns;
-    if (update(innovation_ns(label_s * kNs), r)) {
+    if (update(innovation_ns(hal::utc_from_ns(label_s * kNs)), r)) {
         consecutive_gated_ = 0;
         return true;
     }
     // A gated edge is forgotten, so a spurious edge cannot make the next good one "doubled".
-    if (!edges_.empty() && edges_.back().t_ns == t_ns) edges_.pop_back();
+    if (!edges_.empty() && edges_.back().t == t) edges_.pop_back();
     if (++consecutive_gated_ >= config_.unlock_after_gated) {
         // The labels no longer fit (e.g. a suspend stopped CLOCK_MONOTONIC while
         // UTC ran on): relabel from the next NMEA time.
@@ -148,12 +147,12 @@ bool ClockMapper::pps_update(std::int64_t t_ns, std::int64_t label_s) {
     return false;
 }
 
-void ClockMapper::apply_step(std::int64_t t_ns, std::int64_t step_s) {
-    anchor_utc_ns_ += step_s * kNs;
+void ClockMapper::apply_step(hal::MonoTime t, std::int64_t step_s) {
+    anchor_utc_ += hal::Duration{step_s * kNs};
     for (Edge& e : edges_) {
-        if (e.t_ns >= t_ns && e.label_s) *e.label_s += step_s;
+        if (e.t >= t && e.label_s) *e.label_s += step_s;
     }
-    last_step_ = TimeStep{hal::mono_from_ns(t_ns), step_s * kNs};
+    last_step_ = TimeStep{t, step_s * kNs};
     ++counters_.steps;
     pending_step_s_.reset();
     pending_step_count_ = 0;
@@ -175,34 +174,34 @@ void ClockMapper::check_label(Edge& edge, std::int64_t claimed_s) {
     } else {
         pending_step_s_ = delta_s;
         pending_step_count_ = 1;
-        pending_step_t_ns_ = edge.t_ns;
+        pending_step_t_ = edge.t;
     }
     const bool leap = (delta_s == 1 || delta_s == -1) && at_day_boundary(claimed_s);
-    if (leap) pending_step_t_ns_ = edge.t_ns;
+    if (leap) pending_step_t_ = edge.t;
     if (leap || pending_step_count_ >= config_.step_confirmations) {
-        apply_step(pending_step_t_ns_, delta_s);
+        apply_step(pending_step_t_, delta_s);
     }
 }
 
 // The latest accepted edge at or before t_rx, if close enough to be the one it names.
-ClockMapper::Edge* ClockMapper::edge_named_by(std::int64_t t_rx_ns) {
+ClockMapper::Edge* ClockMapper::edge_named_by(hal::MonoTime t_rx) {
     for (auto it = edges_.rbegin(); it != edges_.rend(); ++it) {
-        if (it->t_ns > t_rx_ns) continue;
-        return (t_rx_ns - it->t_ns < config_.max_edge_pairing_ns) ? &*it : nullptr;
+        if (it->t > t_rx) continue;
+        return ((t_rx - it->t).count() < config_.max_edge_pairing_ns) ? &*it : nullptr;
     }
     return nullptr;
 }
 
 MeasurementOutcome ClockMapper::on_pps(const hal::PpsEdge& edge) {
-    const std::int64_t t_ns = hal::to_ns(edge.t_assert);
+    const hal::MonoTime t = edge.t_assert;
     ++counters_.edges;
-    if (!plausible_mono(t_ns)) {
+    if (!plausible_mono(t)) {
         ++counters_.rejected;
         return MeasurementOutcome::PpsImplausible;
     }
-    if (!edges_.empty() || t_prev_edge_ns_) {
-        const std::int64_t last_ns = edges_.empty() ? *t_prev_edge_ns_ : edges_.back().t_ns;
-        const std::int64_t dt_ns = t_ns - last_ns;
+    if (!edges_.empty() || t_prev_edge_) {
+        const hal::MonoTime last = edges_.empty() ? *t_prev_edge_ : edges_.back().t;
+        const std::int64_t dt_ns = (t - last).count();
         if (dt_ns < 0) {
             ++counters_.edges_out_of_order;
             return MeasurementOutcome::PpsOutOfOrder;
@@ -212,16 +211,16 @@ MeasurementOutcome ClockMapper::on_pps(const hal::PpsEdge& edge) {
             return MeasurementOutcome::PpsDoubled;
         }
     }
-    count_missing(t_ns);
-    note_event(t_ns);
+    count_missing(t);
+    note_event(t);
 
     std::optional<std::int64_t> claimed;
-    if (claim_ && t_ns > claim_->t_rx_ns && t_ns - claim_->t_rx_ns < config_.max_edge_pairing_ns) {
+    if (claim_ && t > claim_->t_rx && (t - claim_->t_rx).count() < config_.max_edge_pairing_ns) {
         claimed = claim_->label_s;
     }
     claim_.reset();
 
-    edges_.push_back(Edge{t_ns, predicted_label(t_ns)});
+    edges_.push_back(Edge{t, predicted_label(t)});
     if (edges_.size() > kEdgesKept) {
         if (!edges_.front().label_s) ++counters_.edges_unlabelled;
         edges_.pop_front();
@@ -233,36 +232,36 @@ MeasurementOutcome ClockMapper::on_pps(const hal::PpsEdge& edge) {
         e.label_s = claimed;
     }
     if (!e.label_s) return MeasurementOutcome::PpsUnlabelled;
-    return pps_update(t_ns, *e.label_s) ? MeasurementOutcome::Accepted : MeasurementOutcome::PpsGated;
+    return pps_update(t, *e.label_s) ? MeasurementOutcome::Accepted : MeasurementOutcome::PpsGated;
 }
 
 // Whole seconds between this edge and the previous one (gated ones included),
 // measured with the estimated rate.
-void ClockMapper::count_missing(std::int64_t t_ns) {
-    if (t_prev_edge_ns_) {
+void ClockMapper::count_missing(hal::MonoTime t) {
+    if (t_prev_edge_) {
         const double rate = rate_known_ ? x_(1) * 1e-9 : 0.0;
-        const double gap_s = hal::seconds_of(t_ns - *t_prev_edge_ns_) * (1.0 + rate);
+        const double gap_s = hal::seconds_of(t - *t_prev_edge_) * (1.0 + rate);
         const auto n = static_cast<std::int64_t>(std::llround(gap_s));
         if (n > 1) counters_.edges_missing += static_cast<std::uint64_t>(n - 1);
     }
-    t_prev_edge_ns_ = t_ns;
+    t_prev_edge_ = t;
 }
 
-void ClockMapper::init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns) {
-    reanchor(t_rx_ns, z_utc_ns, config_.nmea_latency_jitter_sigma_ns, Mode::Nmea);
+void ClockMapper::init_nmea(hal::MonoTime t_rx, hal::UtcTime z_utc) {
+    reanchor(t_rx, z_utc, config_.nmea_latency_jitter_sigma_ns, Mode::Nmea);
 }
 
 // NMEA-only time: z = t_utc + mean latency observes utc(t_rx). Only the
 // jitter enters the filter; the constant latency bias is added on output.
-void ClockMapper::nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns) {
-    const std::int64_t z_ns = t_utc_ns + config_.nmea_latency_mean_ns;
+void ClockMapper::nmea_update(hal::MonoTime t_rx, hal::UtcTime t_utc) {
+    const hal::UtcTime z = t_utc + hal::Duration{config_.nmea_latency_mean_ns};
     if (mode_ == Mode::None) {
-        init_nmea(t_rx_ns, z_ns);
+        init_nmea(t_rx, z);
         return;
     }
-    predict_to(t_rx_ns);
+    predict_to(t_rx);
     const double r = config_.nmea_latency_jitter_sigma_ns * config_.nmea_latency_jitter_sigma_ns;
-    const double innov = innovation_ns(z_ns);
+    const double innov = innovation_ns(z);
     if (update(innov, r)) {
         consecutive_gated_ = 0;
         return;
@@ -270,66 +269,66 @@ void ClockMapper::nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns) {
     const auto step_s = static_cast<std::int64_t>(std::llround(innov * 1e-9));
     const double rest_ns = innov - static_cast<double>(step_s) * 1e9;
     const double sigma_ns = std::sqrt(p_(0, 0) + r);
-    if ((step_s == 1 || step_s == -1) && at_day_boundary(floor_div(t_utc_ns, kNs)) &&
+    if ((step_s == 1 || step_s == -1) && at_day_boundary(floor_div(hal::to_ns(t_utc), kNs)) &&
         std::abs(rest_ns) * std::abs(rest_ns) <= config_.gate_chi2 * sigma_ns * sigma_ns) {
         --counters_.gated;  // not an outlier: the leap second
-        apply_step(t_rx_ns, step_s);
+        apply_step(t_rx, step_s);
         update(rest_ns, r);
         return;
     }
     if (++consecutive_gated_ >= config_.unlock_after_gated) {
         ++counters_.unlocks;
-        init_nmea(t_rx_ns, z_ns);
+        init_nmea(t_rx, z);
     }
 }
 
 void ClockMapper::on_gnss_time(hal::MonoTime t_rx, hal::UtcTime t_utc_of_epoch) {
-    const std::int64_t t_rx_ns = hal::to_ns(t_rx);
     const std::int64_t t_utc_ns = hal::to_ns(t_utc_of_epoch);
     ++counters_.nmea;
-    if (!plausible_mono(t_rx_ns) || t_utc_ns < kUtcMinNs || t_utc_ns > kUtcMaxNs) {
+    if (!plausible_mono(t_rx) || t_utc_ns < kUtcMinNs || t_utc_ns > kUtcMaxNs) {
         ++counters_.rejected;
         return;
     }
-    note_event(t_rx_ns);
+    note_event(t_rx);
     const std::int64_t second_s = floor_div(t_utc_ns, kNs);
 
     if (config_.labelling == PpsLabelling::NmeaNamesFollowingEdge) {
-        claim_ = Claim{t_rx_ns, second_s};
-    } else if (Edge* e = edge_named_by(t_rx_ns)) {
+        claim_ = Claim{t_rx, second_s};
+    } else if (Edge* e = edge_named_by(t_rx)) {
         if (e->label_s) {
             check_label(*e, second_s);
         } else {
             e->label_s = second_s;
-            pps_update(e->t_ns, second_s);
+            pps_update(e->t, second_s);
         }
     }
     if (mode_ == Mode::Pps) {
         // PPS extrapolated so long that NMEA alone is better: fall back to it.
         const double nmea_sigma = std::hypot(config_.nmea_latency_bias_sigma_ns,
                                              config_.nmea_latency_jitter_sigma_ns);
-        if (predicted_sigma_ns(t_rx_ns) <= nmea_sigma) return;
-        init_nmea(t_rx_ns, t_utc_ns + config_.nmea_latency_mean_ns);
+        if (predicted_sigma_ns(t_rx) <= nmea_sigma) return;
+        init_nmea(t_rx, t_utc_of_epoch + hal::Duration{config_.nmea_latency_mean_ns});
         edges_.clear();
         return;
     }
-    nmea_update(t_rx_ns, t_utc_ns);
+    nmea_update(t_rx, t_utc_of_epoch);
 }
 
 std::optional<ClockMapping> ClockMapper::mapping() const {
     if (mode_ == Mode::None) return std::nullopt;
-    const std::int64_t t_ref_ns = std::max(t_last_event_ns_.value_or(t_k_ns_), t_k_ns_);
-    const std::int64_t dt_ns = t_ref_ns - t_k_ns_;
-    const double dt_s = hal::seconds_of(dt_ns);
+    const hal::MonoTime t_ref = std::max(t_last_event_.value_or(t_k_), t_k_);
+    const hal::Duration dt = t_ref - t_k_;
+    const double dt_s = hal::seconds_of(dt);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     const Eigen::Vector2d x = clock_model::transition(x_, dt_s);
     const Eigen::Matrix2d p = f * p_ * f.transpose() + clock_model::process_noise(dt_s, config_.noise);
 
     ClockMapping m;
     m.quality = mode_ == Mode::Pps ? TimeQuality::Pps : TimeQuality::Nmea;
-    m.t_ref = hal::mono_from_ns(t_ref_ns);
+    m.t_ref = t_ref;
     const auto whole = static_cast<std::int64_t>(std::llround(x(0)));
-    m.offset_ns = anchor_utc_ns_ + dt_ns + whole - t_ref_ns;
+    // UTC − monotonic: the two clocks meet only here, as integer nanoseconds.
+    m.offset_ns = hal::to_ns(anchor_utc_ + dt) + whole - hal::to_ns(t_ref);
     m.frac_ns = x(0) - static_cast<double>(whole);
     m.rate_ppb = x(1);
     m.cov_ns_ppb = p;

@@ -96,50 +96,50 @@ public:
 
 private:
     struct Edge {
-        std::int64_t t_ns;
+        hal::MonoTime t;
         std::optional<std::int64_t> label_s;  // the UTC second it marks
     };
     struct Claim {  // an NMEA time waiting for the edge it names
-        std::int64_t t_rx_ns;
+        hal::MonoTime t_rx;
         std::int64_t label_s;
     };
     enum class Mode : std::uint8_t { None, Nmea, Pps };
 
-    void predict_to(std::int64_t t_ns);
+    void predict_to(hal::MonoTime t);
     bool update(double innovation_ns, double r_ns2);
-    double innovation_ns(std::int64_t z_utc_ns) const;
+    double innovation_ns(hal::UtcTime z_utc) const;
     void fold_offset();
-    void start_pps(std::int64_t t_ns, std::int64_t label_s);
-    void reanchor(std::int64_t t_ns, std::int64_t anchor_utc_ns, double offset_sigma_ns, Mode mode);
-    bool pps_update(std::int64_t t_ns, std::int64_t label_s);
-    void init_nmea(std::int64_t t_rx_ns, std::int64_t z_utc_ns);
-    void nmea_update(std::int64_t t_rx_ns, std::int64_t t_utc_ns);
-    void count_missing(std::int64_t t_ns);
+    void start_pps(hal::MonoTime t, std::int64_t label_s);
+    void reanchor(hal::MonoTime t, hal::UtcTime anchor_utc, double offset_sigma_ns, Mode mode);
+    bool pps_update(hal::MonoTime t, std::int64_t label_s);
+    void init_nmea(hal::MonoTime t_rx, hal::UtcTime z_utc);
+    void nmea_update(hal::MonoTime t_rx, hal::UtcTime t_utc);
+    void count_missing(hal::MonoTime t);
     void check_label(Edge& edge, std::int64_t claimed_s);
-    void apply_step(std::int64_t t_ns, std::int64_t step_s);
-    std::optional<std::int64_t> predicted_label(std::int64_t t_ns) const;
-    double predicted_sigma_ns(std::int64_t t_ns) const;
-    Edge* edge_named_by(std::int64_t t_rx_ns);
-    void note_event(std::int64_t t_ns);
+    void apply_step(hal::MonoTime t, std::int64_t step_s);
+    std::optional<std::int64_t> predicted_label(hal::MonoTime t) const;
+    double predicted_sigma_ns(hal::MonoTime t) const;
+    Edge* edge_named_by(hal::MonoTime t_rx);
+    void note_event(hal::MonoTime t);
 
     ClockMapperConfig config_;
     ClockCounters counters_;
     Mode mode_ = Mode::None;
-    // utc(t_k) = anchor_utc_ns_ + x_(0); the whole part of x_(0) is folded into the
+    // utc(t_k) = anchor_utc_ + x_(0); the whole part of x_(0) is folded into the
     // anchor after each step so the doubles only ever hold small differences.
-    std::int64_t t_k_ns_ = 0;
-    std::int64_t anchor_utc_ns_ = 0;
+    hal::MonoTime t_k_;
+    hal::UtcTime anchor_utc_;
     Eigen::Vector2d x_ = Eigen::Vector2d::Zero();
     Eigen::Matrix2d p_ = Eigen::Matrix2d::Zero();
     bool rate_known_ = false;  // x_(1)/p_(1,1) hold an estimate worth keeping on re-init
-    std::optional<std::int64_t> t_last_event_ns_;
-    std::optional<std::int64_t> t_prev_edge_ns_;  // last edge not dropped (gated ones too)
+    std::optional<hal::MonoTime> t_last_event_;
+    std::optional<hal::MonoTime> t_prev_edge_;  // last edge not dropped (gated ones too)
     std::deque<Edge> edges_;   // the last few accepted edges
     std::optional<Claim> claim_;
     int consecutive_gated_ = 0;
     std::optional<std::int64_t> pending_step_s_;
     int pending_step_count_ = 0;
-    std::int64_t pending_step_t_ns_ = 0;  // the first edge of the pending disagreement
+    hal::MonoTime pending_step_t_;  // the first edge of the pending disagreement
     std::optional<TimeStep> last_step_;
 };
 

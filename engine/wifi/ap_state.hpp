@@ -53,7 +53,7 @@ struct ApState {
     std::optional<ApLocator> locator;                // beacon TOA, own and peers' pseudoranges (waploc)
     std::optional<ApTracker> tracker;                // after a lock (track_after_lock)
     std::optional<SharedClockMessage> shared_clock;  // its data on a shared reference's offset
-    std::optional<std::int64_t> pending_solve_ns;    // latest observation not solved yet (UTC ns)
+    std::optional<hal::UtcTime> pending_solve;       // latest observation not solved yet
     std::optional<FtmLocator> ftm_locator;           // FTM ranges (engine/wifi/ftm)
 };
 

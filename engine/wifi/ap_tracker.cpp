@@ -36,9 +36,9 @@ Eigen::Matrix4d process_noise(double dt_s, const ClockNoise& noise) {
 
 }  // namespace ap_tracker_model
 
-ApTracker::ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrackerConfig config)
-    : config_(config), base_(lock), t_ns_(t_lock_utc_ns), ap_up_m_(lock.ap_enu_m.z()) {
-    const double dt = hal::seconds_between(hal::to_ns(lock.t0_utc), t_lock_utc_ns);
+ApTracker::ApTracker(const ApSolution& lock, hal::UtcTime t_lock_utc, ApTrackerConfig config)
+    : config_(config), base_(lock), t_(t_lock_utc), ap_up_m_(lock.ap_enu_m.z()) {
+    const double dt = hal::seconds_between(lock.t0_utc, t_lock_utc);
     x_ << lock.ap_enu_m.x(), lock.ap_enu_m.y(), lock.b0_m + lock.b1_mps * dt, lock.b1_mps;
     // The lock's [e, n, b0, b1] covariance carried to t_lock (b = b0 + b1·dt).
     Eigen::Matrix4d a = Eigen::Matrix4d::Identity();
@@ -52,25 +52,25 @@ ApTracker::ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrack
     p_(3, 3) = carried(3, 3);
 }
 
-void ApTracker::predict_to(std::int64_t t_ns) {
-    const double dt = hal::seconds_between(t_ns_, t_ns);
+void ApTracker::predict_to(hal::UtcTime t) {
+    const double dt = hal::seconds_between(t_, t);
     if (dt <= 0.0) return;
     kalman_predict<4>(x_, p_, ap_tracker_model::transition(dt), ap_tracker_model::process_noise(dt, config_.clock));
-    t_ns_ = t_ns;
+    t_ = t;
 }
 
 TrackOutcome ApTracker::update(const ApObservation& obs) {
-    const std::int64_t t = hal::to_ns(obs.t_rx_utc);
-    if (hal::seconds_between(t, t_ns_) > config_.max_step_back_s) {
+    const hal::UtcTime t = obs.t_rx_utc;
+    if (hal::seconds_between(t, t_) > config_.max_step_back_s) {
         ++counters_.out_of_order;
         return TrackOutcome::OutOfOrder;
     }
     predict_to(t);
     // A slightly older pseudorange (a peer's, delivered after our own) sees the
     // bias as it was then: b + b1·dt with dt < 0 (its process noise is ignored).
-    const double dt_back = std::min(0.0, hal::seconds_between(t_ns_, t));
+    const double dt_back = std::min(0.0, hal::seconds_between(t_, t));
     const Eigen::Vector3d rx = obs.rx_enu_m + obs.rx_offset_m;
-    const double p_m = static_cast<double>(t - hal::to_ns(obs.t_tx_ap) - base_.bias_anchor_ns) * kMPerNs;
+    const double p_m = static_cast<double>(hal::to_ns(t) - hal::to_ns(obs.t_tx_ap) - base_.bias_anchor_ns) * kMPerNs;
     Eigen::RowVector4d h = ap_tracker_model::jacobian(x_, ap_up_m_, rx);
     h(3) = dt_back;
     const Eigen::Vector3d u(-h(0), -h(1), 0.0);
@@ -107,7 +107,7 @@ ApSolution ApTracker::solution() const {
     s.cov_enu_m2.topLeftCorner<2, 2>() = p_.topLeftCorner<2, 2>();
     s.cov_enu_m2(2, 2) = base_.cov_enu_m2(2, 2);
     s.cov_state = p_;
-    s.t0_utc = hal::utc_from_ns(t_ns_);
+    s.t0_utc = t_;
     s.b0_m = x_(2);
     s.b1_mps = x_(3);
     s.pseudorange_count = base_.pseudorange_count + used_;

@@ -16,6 +16,7 @@
 #include "engine/wifi/sync.hpp"
 #include "engine/core/clock_mapping.hpp"
 #include "engine/wifi/waploc.hpp"
+#include "hal/time.hpp"
 
 namespace seampos::engine {
 
@@ -57,7 +58,7 @@ enum class TrackOutcome : std::uint8_t { Updated, Gated, OutOfOrder, Lost };
 class ApTracker {
 public:
     // Starts from a batch solution (its state at its last pseudorange time).
-    ApTracker(const ApSolution& lock, std::int64_t t_lock_utc_ns, ApTrackerConfig config = {});
+    ApTracker(const ApSolution& lock, hal::UtcTime t_lock_utc, ApTrackerConfig config = {});
 
     // One pseudorange (the same observation the locator takes).
     TrackOutcome update(const ApObservation& obs);
@@ -67,19 +68,19 @@ public:
     const ApTrackerCounters& counters() const { return counters_; }
 
 private:
-    void predict_to(std::int64_t t_ns);
+    void predict_to(hal::UtcTime t);
 
     ApTrackerConfig config_;
     ApTrackerCounters counters_;
     ApSolution base_;                 // the lock's bookkeeping (anchor, counts, hdop)
-    std::int64_t t_ns_ = 0;
+    hal::UtcTime t_;
     double ap_up_m_ = 0.0;
     Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
     Eigen::Matrix4d p_ = Eigen::Matrix4d::Zero();
     int consecutive_gated_ = 0;
     bool lost_ = false;
     std::uint64_t used_ = 0;
-    std::map<std::string, std::int64_t> last_by_device_;  // for the fix-error correlation
+    std::map<std::string, hal::UtcTime> last_by_device_;  // for the fix-error correlation
 };
 
 }  // namespace seampos::engine

@@ -144,23 +144,23 @@ bool WifiChain::located_for_use(const hal::MacAddress& bssid) const {
 
 // The device's position at t from its latest two fixes (extrapolated with
 // their velocity), when the latest is recent enough to trust.
-std::optional<Eigen::Vector3d> WifiChain::position_at(const DeviceState& dev, std::int64_t t_ns) const {
+std::optional<Eigen::Vector3d> WifiChain::position_at(const DeviceState& dev, hal::UtcTime t) const {
     if (dev.fixes.empty()) return std::nullopt;
     const TimedFix& last = dev.fixes.back();
-    if (std::abs(hal::seconds_between(last.t_utc_ns, t_ns)) > config_.max_fix_gap_s) return std::nullopt;
+    if (std::abs(hal::seconds_between(last.t_utc, t)) > config_.max_fix_gap_s) return std::nullopt;
     if (dev.fixes.size() < 2) return last.enu_m;
     const TimedFix& prev = dev.fixes.front();
-    const double span_s = hal::seconds_between(prev.t_utc_ns, last.t_utc_ns);
+    const double span_s = hal::seconds_between(prev.t_utc, last.t_utc);
     if (span_s <= 0.0 || span_s > config_.max_fix_gap_s) return last.enu_m;
     const Eigen::Vector3d v = (last.enu_m - prev.enu_m) / span_s;
-    return last.enu_m + v * hal::seconds_between(last.t_utc_ns, t_ns);
+    return last.enu_m + v * hal::seconds_between(last.t_utc, t);
 }
 
 // Sync runs only while the device is GNSS-disciplined and placed: then the
 // propagation delay is known for a located AP (else the state holds it, and
 // says so). Indoors the state is left alone and extrapolated.
 void WifiChain::update_sync(const hal::MacAddress& bssid, const DeviceState& dev, BeaconTiming timing) {
-    const auto pos = position_at(dev, hal::to_ns(timing.t_rx_utc));
+    const auto pos = position_at(dev, timing.t_rx_utc);
     if (!pos) return;
     if (located_for_use(bssid)) {
         const ApSolution& ap = aps_.at(bssid).record.location;
@@ -193,9 +193,9 @@ void WifiChain::remember_range(const hal::MacAddress& bssid, DeviceState& dev, c
     }
     if (!range && rec.location.pseudorange_count > 0) range = synced_range(timing, rec.location);
     if (!range) return;
-    const std::int64_t t = hal::to_ns(timing.t_rx_utc);
+    const hal::UtcTime t = timing.t_rx_utc;
     std::erase_if(dev.recent, [&](const RecentRange& r) {
-        return hal::seconds_between(r.t_utc_ns, t) > config_.position_window_s;
+        return hal::seconds_between(r.t_utc, t) > config_.position_window_s;
     });
     if (dev.recent.size() >= kMaxRecentRanges) dev.recent.pop_front();
     dev.recent.push_back({bssid, t, *range, common_clock});
@@ -229,7 +229,7 @@ WifiOutput WifiChain::on_beacon(const hal::WifiBeacon& beacon, const std::option
         }
         dev.waiting.push_back({beacon.bssid, *timing});
     }
-    out.fix = try_position(beacon.device, dev, *frame, beacon.t_rx, hal::to_ns(timing->t_rx_utc));
+    out.fix = try_position(beacon.device, dev, *frame, beacon.t_rx, timing->t_rx_utc);
     return out;
 }
 

@@ -30,6 +30,7 @@
 #include "engine/wifi/position.hpp"
 #include "hal/wifi.hpp"
 #include "hal/counter_list.hpp"
+#include "hal/time.hpp"
 
 namespace seampos::engine {
 
@@ -268,7 +269,7 @@ public:
 private:
     // A device's GNSS fix as a reference candidate.
     struct TimedFix {
-        std::int64_t t_utc_ns = 0;
+        hal::UtcTime t_utc;
         Eigen::Vector3d enu_m = Eigen::Vector3d::Zero();
         Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
     };
@@ -278,14 +279,14 @@ private:
     };
     struct RecentRange {             // a synced range for the next position
         hal::MacAddress bssid{};
-        std::int64_t t_utc_ns = 0;
+        hal::UtcTime t_utc;
         ApRangeInput range;
         bool common_clock = false;   // the receive time went through the device's mapper
     };
     struct FtmRange {                // an FTM range waiting for its pairing or positioning
         hal::MacAddress bssid{};
         hal::MonoTime t_mono;
-        std::int64_t t_utc_ns = 0;
+        hal::UtcTime t_utc;
         double range_m = 0.0;
         double var_m2 = 0.0;
     };
@@ -299,7 +300,7 @@ private:
         std::deque<WaitingBeacon> waiting;
         std::deque<RecentRange> recent;
         FtmDeviceState ftm;          // engine/wifi/chain_ftm.cpp
-        std::optional<std::int64_t> last_position_utc_ns;
+        std::optional<hal::UtcTime> last_position_utc;
         std::optional<Eigen::Vector2d> last_en_m;  // the latest fix of any source, a start
         double last_up_m = 0.0;                    // the latest GNSS height: the assumed one
     };
@@ -310,12 +311,12 @@ private:
     std::optional<BeaconTiming> receive_timing(const hal::WifiBeacon& beacon, const ClockMapping& mapping,
                                                bool& common_clock);
     bool located_for_use(const hal::MacAddress& bssid) const;
-    std::optional<Eigen::Vector3d> position_at(const DeviceState& dev, std::int64_t t_ns) const;
+    std::optional<Eigen::Vector3d> position_at(const DeviceState& dev, hal::UtcTime t) const;
     void update_sync(const hal::MacAddress& bssid, const DeviceState& dev, BeaconTiming timing);
     void remember_range(const hal::MacAddress& bssid, DeviceState& dev, const BeaconTiming& timing,
                         bool common_clock);
     std::optional<Fix> try_position(const std::string& device, DeviceState& dev, const LocalFrame& frame,
-                                    hal::MonoTime t_mono, std::int64_t t_utc_ns);
+                                    hal::MonoTime t_mono, hal::UtcTime t_utc);
     ApObservation observation(const std::string& device, const WaitingBeacon& w, const TimedFix& before,
                               const TimedFix& after) const;
     void locate(const hal::MacAddress& bssid, const ApObservation& obs);
@@ -326,7 +327,7 @@ private:
     ApOffsetPrior synced_offset_prior(const hal::MacAddress& bssid, const ApLocator& locator);
     void remember_shared_clock(const hal::MacAddress& bssid, const ApSolution& solution);
     void solve_changed();
-    void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, std::int64_t t_ns);
+    void maybe_lock(const hal::MacAddress& bssid, const ApSolution& solution, hal::UtcTime t);
     bool tracking(const hal::MacAddress& bssid) const;
     void apply_loads(const LocalFrame& frame);
     void touch(ApRecord& record) { record.revision = ++revision_; }
@@ -337,7 +338,7 @@ private:
     void ftm_publish(ApState& ap);
     std::optional<Fix> ftm_position(const std::string& device, const FtmRange& latest);
     std::vector<ApRangeInput> ftm_inputs(const std::string& device, const FtmDeviceState& st,
-                                         std::int64_t t_utc_ns, bool& with_bias) const;
+                                         hal::UtcTime t_utc, bool& with_bias) const;
 
 
     WifiChainConfig config_;
@@ -348,7 +349,7 @@ private:
     std::optional<LocalFrame> ftm_frame_;     // the frame FTM fixes are published in
     std::vector<StoredAp> pending_loads_;     // waiting for the local frame
     std::uint64_t revision_ = 0;
-    std::int64_t last_peer_solve_ns_ = 0;
+    hal::UtcTime last_peer_solve_;
 };
 
 }  // namespace seampos::engine

@@ -59,8 +59,7 @@ WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<
     ++ftm_counters_.ranges_used;
     out.used = true;
     const hal::UtcTime t_utc = mapping->to_utc(range.t);
-    const FtmRange r{range.bssid, range.t, hal::to_ns(t_utc), range.range_m,
-                     std::max(range.range_var_m2, kMinRangeVarM2)};
+    const FtmRange r{range.bssid, range.t, t_utc, range.range_m, std::max(range.range_var_m2, kMinRangeVarM2)};
     rec.last_heard_utc = t_utc;
     FtmDeviceState& st = devices_[range.device].ftm;
     st.heard = true;
@@ -70,7 +69,7 @@ WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<
     }
     st.waiting.push_back(r);
     std::erase_if(st.recent, [&](const FtmRange& x) {
-        return x.bssid == r.bssid || hal::seconds_between(x.t_utc_ns, r.t_utc_ns) > kDropOutS;
+        return x.bssid == r.bssid || hal::seconds_between(x.t_utc, r.t_utc) > kDropOutS;
     });
     st.recent.push_back(r);
     out.fix = ftm_position(range.device, r);
@@ -82,13 +81,12 @@ WifiOutput WifiChain::on_range(const hal::WifiRange& range, const std::optional<
 // error is common to every range taken in its interval).
 void WifiChain::ftm_pair(const std::string& device, const FtmRange& r, const TimedFix& before,
                          const TimedFix& after) {
-    const double span = hal::seconds_between(before.t_utc_ns, after.t_utc_ns);
+    const double span = hal::seconds_between(before.t_utc, after.t_utc);
     const double alpha =
-        span > 0.0 ? std::clamp(hal::seconds_between(before.t_utc_ns, r.t_utc_ns) / span, 0.0, 1.0) : 1.0;
+        span > 0.0 ? std::clamp(hal::seconds_between(before.t_utc, r.t_utc) / span, 0.0, 1.0) : 1.0;
     const Eigen::Vector3d at = before.enu_m + alpha * (after.enu_m - before.enu_m);
     const TimedFix& ref = alpha < 0.5 ? before : after;
-    FtmObservation obs{device,   r.t_utc_ns,     r.range_m,     r.var_m2,
-                       ref.enu_m, ref.cov_enu_m2, ref.t_utc_ns, at - ref.enu_m};
+    FtmObservation obs{device, r.t_utc, r.range_m, r.var_m2, ref.enu_m, ref.cov_enu_m2, ref.t_utc, at - ref.enu_m};
     ApState& ap = ap_state(r.bssid);
     if (!ap.ftm_locator) ap.ftm_locator.emplace(config_.ftm.locator);
     ap.ftm_locator->add(obs);
@@ -112,13 +110,13 @@ void WifiChain::ftm_on_gnss_fix(const std::string& device, const LocalFrame& fra
     const TimedFix* before = fixes.size() >= 2 ? &fixes.front() : nullptr;
     const bool good = before != nullptr && horizontal_sigma_m(now.cov_enu_m2) <= config_.max_reference_sigma_m &&
                       horizontal_sigma_m(before->cov_enu_m2) <= config_.max_reference_sigma_m &&
-                      hal::seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s;
+                      hal::seconds_between(before->t_utc, now.t_utc) <= config_.max_fix_gap_s;
     std::set<hal::MacAddress> changed;
     std::deque<FtmRange> later;
     for (const FtmRange& r : st.waiting) {
-        if (r.t_utc_ns >= now.t_utc_ns) {
+        if (r.t_utc >= now.t_utc) {
             later.push_back(r);
-        } else if (good && r.t_utc_ns >= before->t_utc_ns) {
+        } else if (good && r.t_utc >= before->t_utc) {
             ftm_pair(device, r, *before, now);
             changed.insert(r.bssid);
         } else {
@@ -186,13 +184,13 @@ void WifiChain::ftm_publish(ApState& ap) {
 // and a common device bias state. Empty while the session is still arriving
 // (an AP heard in the last kDropOutS has no fresh range yet).
 std::vector<ApRangeInput> WifiChain::ftm_inputs(const std::string& device, const FtmDeviceState& st,
-                                                std::int64_t t_utc_ns, bool& with_bias) const {
+                                                hal::UtcTime t_utc, bool& with_bias) const {
     std::vector<ApRangeInput> raw;
     std::vector<ApRangeInput> corrected;
     bool complete = true;
     for (const FtmRange& r : st.recent) {
         if (!located_for_use(r.bssid)) continue;
-        if (hal::seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) {
+        if (hal::seconds_between(r.t_utc, t_utc) > config_.position_window_s) {
             complete = false;
             continue;
         }
@@ -217,9 +215,8 @@ std::vector<ApRangeInput> WifiChain::ftm_inputs(const std::string& device, const
 std::optional<Fix> WifiChain::ftm_position(const std::string& device, const FtmRange& latest) {
     if (!ftm_frame_) return std::nullopt;
     DeviceState& dev = devices_[device];
-    const std::int64_t t = latest.t_utc_ns;
-    if (dev.last_position_utc_ns &&
-        hal::seconds_between(*dev.last_position_utc_ns, t) < config_.position_interval_s) {
+    const hal::UtcTime t = latest.t_utc;
+    if (dev.last_position_utc && hal::seconds_between(*dev.last_position_utc, t) < config_.position_interval_s) {
         return std::nullopt;
     }
     bool with_bias = false;
@@ -233,7 +230,7 @@ std::optional<Fix> WifiChain::ftm_position(const std::string& device, const FtmR
     if (!s.valid || !s.enu_m.allFinite()) return std::nullopt;
     std::optional<Fix> beacon;
     if (!dev.recent.empty()) beacon = try_position(device, dev, *ftm_frame_, latest.t_mono, t);
-    dev.last_position_utc_ns = t;
+    dev.last_position_utc = t;
     if (beacon && horizontal_sigma_m(beacon->cov_enu_m2) < horizontal_sigma_m(s.cov_enu_m2)) return beacon;
     ++ftm_counters_.positions;
     ++counters_.positions;

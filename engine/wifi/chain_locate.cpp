@@ -26,9 +26,9 @@ void add_device(std::vector<std::string>& devices, const std::string& id) {
 // around it; the nearer fix is its reference, the rest is a known offset.
 ApObservation WifiChain::observation(const std::string& device, const WaitingBeacon& w,
                                      const TimedFix& before, const TimedFix& after) const {
-    const std::int64_t t = hal::to_ns(w.timing.t_rx_utc);
-    const double span = hal::seconds_between(before.t_utc_ns, after.t_utc_ns);
-    const double alpha = span > 0.0 ? std::clamp(hal::seconds_between(before.t_utc_ns, t) / span, 0.0, 1.0) : 1.0;
+    const hal::UtcTime t = w.timing.t_rx_utc;
+    const double span = hal::seconds_between(before.t_utc, after.t_utc);
+    const double alpha = span > 0.0 ? std::clamp(hal::seconds_between(before.t_utc, t) / span, 0.0, 1.0) : 1.0;
     const Eigen::Vector3d at = before.enu_m + alpha * (after.enu_m - before.enu_m);
     const TimedFix& ref = alpha < 0.5 ? before : after;
     ApObservation obs;
@@ -39,7 +39,7 @@ ApObservation WifiChain::observation(const std::string& device, const WaitingBea
     obs.tx_sigma_ns = w.timing.tx_sigma_ns.value_or(config_.sync.tx_sigma_ns);
     obs.rx_enu_m = ref.enu_m;
     obs.rx_cov_enu_m2 = ref.cov_enu_m2;
-    obs.reference_utc_ns = ref.t_utc_ns;
+    obs.reference_utc = ref.t_utc;
     obs.rx_offset_m = at - ref.enu_m;
     return obs;
 }
@@ -56,7 +56,7 @@ void WifiChain::locate(const hal::MacAddress& bssid, const ApObservation& obs) {
     if (!ap.locator) ap.locator.emplace(config_.locator);
     ApLocator& locator = *ap.locator;
     const std::uint64_t carries_dropped = locator.counters().clock_carries_dropped;
-    if (locator.add_deferred(obs)) ap.pending_solve_ns = hal::to_ns(obs.t_rx_utc);
+    if (locator.add_deferred(obs)) ap.pending_solve = obs.t_rx_utc;
     counters_.clock_carries_dropped += locator.counters().clock_carries_dropped - carries_dropped;
     ApRecord& rec = ap.record;
     ++rec.observations;
@@ -90,7 +90,7 @@ bool location_contradicted(const ApSolution& latest, const ApSolution& located) 
     return d.dot(ldlt.solve(d)) > kChi2TwoDof99;
 }
 
-void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, std::int64_t t_ns) {
+void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, hal::UtcTime t) {
     if (!config_.track_after_lock || tracking(bssid) || !s.valid || !s.converged) return;
     const double sigma = horizontal_sigma_m(s.cov_enu_m2);
     const std::size_t min_refs = std::min(config_.lock_min_references, config_.locator.max_references);
@@ -99,7 +99,7 @@ void WifiChain::maybe_lock(const hal::MacAddress& bssid, const ApSolution& s, st
         s.cross_spread_m < config_.lock_min_cross_spread_m) {
         return;
     }
-    ap_state(bssid).tracker.emplace(s, t_ns, config_.tracker);
+    ap_state(bssid).tracker.emplace(s, t, config_.tracker);
     ++counters_.locks;
 }
 
@@ -176,7 +176,7 @@ ApOffsetPrior WifiChain::synced_offset_prior(const hal::MacAddress& bssid, const
     if (!s.shared_reference || s.correlation_s > 0.0) return base;
     base.copy_interval_s = s.copy_interval_s;
     base.copy_sigma_ns = s.reference_sigma_ns;
-    const auto t0 = locator.window_start_ns();
+    const auto t0 = locator.window_start();
     if (!t0) return base;
     std::vector<SharedClockMessage> others;
     for (const auto& [other, ap] : aps_) {
@@ -201,9 +201,9 @@ void WifiChain::remember_shared_clock(const hal::MacAddress& bssid, const ApSolu
 
 void WifiChain::solve_changed() {
     for (auto& [bssid, ap] : aps_) {
-        if (!ap.pending_solve_ns) continue;
-        const std::int64_t t_ns = *ap.pending_solve_ns;
-        ap.pending_solve_ns.reset();
+        if (!ap.pending_solve) continue;
+        const hal::UtcTime t = *ap.pending_solve;
+        ap.pending_solve.reset();
         if (tracking(bssid)) continue;
         ApLocator& locator = *ap.locator;
         apply_clock_priors(bssid, locator);
@@ -221,7 +221,7 @@ void WifiChain::solve_changed() {
             rec.location = after;
             rec.loaded = rec.loaded && after.pseudorange_count == 0;
             touch(rec);
-            maybe_lock(bssid, after, t_ns);
+            maybe_lock(bssid, after, t);
         } else if (!rec.loaded && location_contradicted(after, rec.location)) {
             rec.location = ApSolution{};
             ++counters_.locations_withdrawn;
@@ -237,21 +237,21 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
     if (!config_.enabled || !fix.t_utc) return shared;
     apply_loads(frame);
     DeviceState& dev = devices_[fix.device];
-    const TimedFix now{hal::to_ns(*fix.t_utc), fix.enu_m, fix.cov_enu_m2};
+    const TimedFix now{*fix.t_utc, fix.enu_m, fix.cov_enu_m2};
     dev.last_en_m = fix.enu_m.head<2>();
     dev.last_up_m = fix.enu_m.z();
-    if (!dev.fixes.empty() && now.t_utc_ns <= dev.fixes.back().t_utc_ns) return shared;  // stale epoch
+    if (!dev.fixes.empty() && now.t_utc <= dev.fixes.back().t_utc) return shared;  // stale epoch
     const bool good = horizontal_sigma_m(now.cov_enu_m2) <= config_.max_reference_sigma_m;
     std::deque<WaitingBeacon> later;
     for (const auto& w : dev.waiting) {
-        const std::int64_t t = hal::to_ns(w.timing.t_rx_utc);
-        if (t >= now.t_utc_ns) {
+        const hal::UtcTime t = w.timing.t_rx_utc;
+        if (t >= now.t_utc) {
             later.push_back(w);  // heard after this epoch: belongs to the next interval
             continue;
         }
         const TimedFix* before = dev.fixes.empty() ? nullptr : &dev.fixes.back();
-        const bool paired = before != nullptr && good && t >= before->t_utc_ns &&
-                            hal::seconds_between(before->t_utc_ns, now.t_utc_ns) <= config_.max_fix_gap_s &&
+        const bool paired = before != nullptr && good && t >= before->t_utc &&
+                            hal::seconds_between(before->t_utc, now.t_utc) <= config_.max_fix_gap_s &&
                             horizontal_sigma_m(before->cov_enu_m2) <= config_.max_reference_sigma_m;
         if (!paired) {
             ++counters_.unpaired;
@@ -264,7 +264,7 @@ std::vector<PeerApObservation> WifiChain::on_gnss_fix(const Fix& fix, const Loca
             const Geodetic g = frame.to_geodetic(obs.rx_enu_m);
             shared.push_back({w.bssid, obs.t_rx_utc, obs.t_rx_sigma_ns, obs.t_tx_ap, obs.tx_sigma_ns,
                               g.lat_deg, g.lon_deg, g.h_m, obs.rx_cov_enu_m2,
-                              hal::utc_from_ns(*obs.reference_utc_ns), obs.rx_offset_m});
+                              *obs.reference_utc, obs.rx_offset_m});
         }
     }
     dev.waiting = std::move(later);
@@ -290,19 +290,19 @@ void WifiChain::on_peer_observation(const std::string& sender, const PeerApObser
     obs.tx_sigma_ns = p.tx_sigma_ns;
     obs.rx_enu_m = frame.to_enu({p.lat_deg, p.lon_deg, p.h_m});
     obs.rx_cov_enu_m2 = p.cov_enu_m2;
-    obs.reference_utc_ns = hal::to_ns(p.reference_utc);
+    obs.reference_utc = p.reference_utc;
     obs.rx_offset_m = p.offset_enu_m;
     locate(p.bssid, obs);
     ++counters_.peer_observations;
     // With fixes of our own, our next fix solves; without, peers' data solves
     // at most once a second of their time.
-    const std::int64_t t = hal::to_ns(p.t_rx_utc);
+    const hal::UtcTime t = p.t_rx_utc;
     const bool own_fixes = std::any_of(devices_.begin(), devices_.end(), [&](const auto& d) {
         return !d.second.fixes.empty() &&
-               std::abs(hal::seconds_between(d.second.fixes.back().t_utc_ns, t)) <= config_.max_fix_gap_s;
+               std::abs(hal::seconds_between(d.second.fixes.back().t_utc, t)) <= config_.max_fix_gap_s;
     });
-    if (!own_fixes && hal::seconds_between(last_peer_solve_ns_, t) >= kPeerSolveSpacingS) {
-        last_peer_solve_ns_ = t;
+    if (!own_fixes && hal::seconds_between(last_peer_solve_, t) >= kPeerSolveSpacingS) {
+        last_peer_solve_ = t;
         solve_changed();
     }
 }
@@ -334,19 +334,18 @@ void WifiChain::apply_loads(const LocalFrame& frame) {
 // every usable AP. The device clock bias is a state when the receive times
 // went through the device's own clock and that clock is uncertain.
 std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceState& dev, const LocalFrame& frame,
-                                           hal::MonoTime t_mono, std::int64_t t_utc_ns) {
-    if (dev.last_position_utc_ns &&
-        hal::seconds_between(*dev.last_position_utc_ns, t_utc_ns) < config_.position_interval_s) {
+                                           hal::MonoTime t_mono, hal::UtcTime t_utc) {
+    if (dev.last_position_utc && hal::seconds_between(*dev.last_position_utc, t_utc) < config_.position_interval_s) {
         return std::nullopt;
     }
     // Each AP's beacons in the window, in arrival order (the newest last).
-    std::map<hal::MacAddress, std::pair<std::vector<ApRangeInput>, std::vector<std::int64_t>>> by_ap;
+    std::map<hal::MacAddress, std::pair<std::vector<ApRangeInput>, std::vector<hal::UtcTime>>> by_ap;
     bool common = false;
     for (const auto& r : dev.recent) {
-        if (hal::seconds_between(r.t_utc_ns, t_utc_ns) > config_.position_window_s) continue;
+        if (hal::seconds_between(r.t_utc, t_utc) > config_.position_window_s) continue;
         auto& [window, times] = by_ap[r.bssid];
         window.push_back(r.range);
-        times.push_back(r.t_utc_ns);
+        times.push_back(r.t_utc);
         common = common || r.common_clock;
     }
     std::vector<ApRangeInput> ranges;
@@ -356,13 +355,13 @@ std::optional<Fix> WifiChain::try_position(const std::string& device, DeviceStat
     const std::size_t need = config_.min_position_aps + (pc.estimate_device_bias ? 1 : 0);
     if (ranges.size() < need) return std::nullopt;
     ++counters_.position_attempts;
-    dev.last_position_utc_ns = t_utc_ns;
+    dev.last_position_utc = t_utc;
     pc.device_up_m = dev.last_up_m;
     const WifiPositionSolution s = locate_device(ranges, pc, dev.last_en_m);
     if (!s.valid || !s.enu_m.allFinite()) return std::nullopt;
     ++counters_.positions;
     dev.last_en_m = s.enu_m.head<2>();
-    return wifi_fix_of(s, device, t_mono, t_utc_ns, frame);
+    return wifi_fix_of(s, device, t_mono, t_utc, frame);
 }
 
 std::vector<ApRecord> WifiChain::changed_since(std::uint64_t revision) const {

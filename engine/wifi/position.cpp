@@ -114,7 +114,7 @@ double common_covariance(const ApRangeInput& a, const ApRangeInput& b, double dt
 
 }  // namespace
 
-ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<std::int64_t>& t_utc_ns) {
+ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<hal::UtcTime>& t_utc) {
     using WindowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWindowRanges, kMaxWindowRanges>;
     using WindowVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWindowRanges, 1>;
     const std::size_t n = std::min(ranges.size(), kMaxWindowRanges);
@@ -127,7 +127,7 @@ ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, cons
         const ApRangeInput& a = ranges[idx(i)];
         r(i) = a.range_m;
         for (Eigen::Index j = 0; j < size; ++j) {
-            const double dt_s = static_cast<double>(t_utc_ns[idx(i)] - t_utc_ns[idx(j)]) * 1e-9;
+            const double dt_s = static_cast<double>((t_utc[idx(i)] - t_utc[idx(j)]).count()) * 1e-9;
             cov(i, j) = common_covariance(a, ranges[idx(j)], dt_s);
         }
         // Its own variance; a common part above the total (rounding) leaves a floor.
@@ -204,11 +204,11 @@ WifiPositionSolution locate_device(const std::vector<ApRangeInput>& ranges,
 }
 
 Fix wifi_fix_of(const WifiPositionSolution& s, const std::string& device, hal::MonoTime t_mono,
-                std::int64_t t_utc_ns, const LocalFrame& frame) {
+                hal::UtcTime t_utc, const LocalFrame& frame) {
     Fix fix;
     fix.device = device;
     fix.t_mono = t_mono;
-    fix.t_utc = hal::utc_from_ns(t_utc_ns);
+    fix.t_utc = t_utc;
     fix.mode = hal::FixMode::Fix2D;
     fix.source = FixSource::Wifi;
     const Geodetic g = frame.to_geodetic(s.enu_m);

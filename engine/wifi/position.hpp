@@ -30,13 +30,13 @@ struct ApRangeInput {
 };
 
 // One range per AP from its ranges in a position window (non-empty, one AP,
-// received at t_utc_ns, the newest last): the best linear unbiased mean under
+// received at t_utc, the newest last): the best linear unbiased mean under
 // their own variances and the correlated common part, with its variance. The
 // newest range's AP position. The device's motion within the window is not
 // modelled: at walking speed over 0.5 s it moves the mean range by a quarter
 // metre at most. At most kMaxWindowRanges, the newest.
 inline constexpr std::size_t kMaxWindowRanges = 64;
-ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<std::int64_t>& t_utc_ns);
+ApRangeInput combine_window_ranges(const std::vector<ApRangeInput>& ranges, const std::vector<hal::UtcTime>& t_utc);
 
 // A synced range from a beacon and its AP's clock state (engine/sync, with the
 // AP's range known so the offset excludes propagation). Empty otherwise.
@@ -87,6 +87,6 @@ WifiPositionSolution locate_device(const std::vector<ApRangeInput>& ranges,
 
 // The WiFi fix a valid solution makes (source wifi, 2D, WGS84 through `frame`).
 Fix wifi_fix_of(const WifiPositionSolution& solution, const std::string& device, hal::MonoTime t_mono,
-                std::int64_t t_utc_ns, const LocalFrame& frame);
+                hal::UtcTime t_utc, const LocalFrame& frame);
 
 }  // namespace seampos::engine

@@ -29,7 +29,7 @@ std::optional<SharedClockMessage> shared_clock_message(const ApSolution& s) {
     if (!(data_info > kMinMessageInformation / prior_var)) return std::nullopt;
     const double post_mean = static_cast<double>(s.bias_anchor_ns) + s.offset_rel_ns(s.t0_utc);
     SharedClockMessage m;
-    m.t_ns = hal::to_ns(s.t0_utc);
+    m.t_utc = s.t0_utc;
     m.utc_minus_ap_ns = (post_mean / post_var - given.utc_minus_ap_ns / prior_var) / data_info;
     m.var_ns2 = 1.0 / data_info;
     m.rate_ns_per_s = s.b1_mps * kNsPerM;
@@ -43,7 +43,7 @@ std::optional<SharedClockMessage> shared_clock_message(const ApSolution& s) {
 // rather than the minimum-variance ones (which take the single most confident
 // message, and a linearised σ can be too small). The base prior is
 // independent of them and is added in full.
-SharedClockPrior shared_clock_prior(const ApOffsetPrior& base, std::int64_t t0_ns,
+SharedClockPrior shared_clock_prior(const ApOffsetPrior& base, hal::UtcTime t0_utc,
                                     const std::vector<SharedClockMessage>& others, const SharedClockModel& model) {
     SharedClockPrior out{base, 0, 0};
     const double base_var = base.sigma_ns * base.sigma_ns;
@@ -52,7 +52,7 @@ SharedClockPrior shared_clock_prior(const ApOffsetPrior& base, std::int64_t t0_n
     double info_sum = 0.0;
     double weighted_sum = 0.0;
     for (const SharedClockMessage& m : others) {
-        const double dt_s = hal::seconds_of(t0_ns - m.t_ns);
+        const double dt_s = hal::seconds_of(t0_utc - m.t_utc);
         const double mean = m.utc_minus_ap_ns + m.rate_ns_per_s * dt_s;
         const double var = m.var_ns2 + m.rate_var_ns2_per_s2 * dt_s * dt_s + wander_ns2(model.clock, dt_s) + departure_ns2;
         if (!std::isfinite(mean) || !(var > 0.0)) continue;

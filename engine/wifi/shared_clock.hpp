@@ -18,12 +18,13 @@
 
 #include "engine/core/clock_mapping.hpp"
 #include "engine/wifi/waploc.hpp"
+#include "hal/time.hpp"
 
 namespace seampos::engine {
 
-// What one AP's data say about UTC − AP clock at t_ns (its window's start).
+// What one AP's data say about UTC − AP clock at t_utc (its window's start).
 struct SharedClockMessage {
-    std::int64_t t_ns = 0;
+    hal::UtcTime t_utc;
     double utc_minus_ap_ns = 0.0;
     double var_ns2 = 0.0;
     double rate_ns_per_s = 0.0;       // the AP's fitted rate, to carry the message to another epoch
@@ -51,10 +52,10 @@ struct SharedClockPrior {
     std::size_t messages_rejected = 0;  // beyond gate_sigma of the base prior
 };
 
-// The prior of an AP whose window starts at t0_ns: `base` (the configured
+// The prior of an AP whose window starts at t0_utc: `base` (the configured
 // set-once prior) combined with the other APs' messages, each carried to t0
 // by its rate and widened by the two clocks' departure.
-SharedClockPrior shared_clock_prior(const ApOffsetPrior& base, std::int64_t t0_ns,
+SharedClockPrior shared_clock_prior(const ApOffsetPrior& base, hal::UtcTime t0_utc,
                                     const std::vector<SharedClockMessage>& others, const SharedClockModel& model);
 
 }  // namespace seampos::engine

@@ -78,14 +78,14 @@ ApClockSync::ApClockSync(ApClockSyncConfig config) : config_(config) {}
 // Restart when the filter has nothing to carry over: a long gap (the offset
 // has diffused beyond use; the rate is kept), a due or requested resync, or
 // the propagation knowledge changing meaning of the state.
-bool ApClockSync::needs_restart(std::int64_t t_ns) {
+bool ApClockSync::needs_restart(hal::UtcTime t) {
     if (!started_) return true;
-    if (hal::seconds_of(t_ns - t_k_ns_) > config_.max_gap_s) {
+    if (hal::seconds_of(t - t_k_) > config_.max_gap_s) {
         ++counters_.gap_restarts;
         return true;
     }
     const bool due = config_.resync_interval_s > 0.0 &&
-                     hal::seconds_of(t_ns - t_start_ns_) >= config_.resync_interval_s;
+                     hal::seconds_of(t - t_start_) >= config_.resync_interval_s;
     if (due || resync_requested_) {
         ++counters_.resyncs;
         return true;
@@ -95,8 +95,8 @@ bool ApClockSync::needs_restart(std::int64_t t_ns) {
 
 SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
     ++counters_.beacons;
-    const std::int64_t t_ns = hal::to_ns(b.t_rx_utc);
-    if (started_ && t_ns < t_k_ns_) {
+    const hal::UtcTime t = b.t_rx_utc;
+    if (started_ && t < t_k_) {
         ++counters_.out_of_order;
         return SyncOutcome::OutOfOrder;
     }
@@ -107,18 +107,18 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
         b.t_rx_sigma_ns, b.tx_sigma_ns.value_or(config_.tx_sigma_ns), range_sigma_m);
     const double propagation_sigma_ns = known ? b.range_sigma_m / kSpeedOfLightMps * kNsPerS : 0.0;
     // y = T_rx − t_tx − d/c in whole ns plus the sub-ns propagation part.
-    const std::int64_t y_whole_ns = t_ns - hal::to_ns(b.t_tx_ap);
+    const std::int64_t y_whole_ns = hal::to_ns(t) - hal::to_ns(b.t_tx_ap);
     const double prop_ns = range_m / kSpeedOfLightMps * kNsPerS;
     const bool meaning_changed = started_ && known != propagation_known_;
-    if (meaning_changed || needs_restart(t_ns)) {
+    if (meaning_changed || needs_restart(t)) {
         if (started_) ++counters_.restarts;
-        start(t_ns, y_whole_ns, r_ns2, known);
+        start(t, y_whole_ns, r_ns2, known);
         x_(0) = -prop_ns;
         propagation_sigma_ns_ = propagation_sigma_ns;
-        record_phase(t_ns, y_whole_ns, -prop_ns);
+        record_phase(t, y_whole_ns, -prop_ns);
         return SyncOutcome::Started;
     }
-    predict_to(t_ns);
+    predict_to(t);
     const double z_rel_ns = static_cast<double>(y_whole_ns - anchor_ns_);
     const double innovation = z_rel_ns - sync_model::measurement(x_, range_m);
     if (!update(innovation, r_ns2)) {
@@ -126,9 +126,9 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
         if (++consecutive_gated_ >= config_.restart_after_gated) {
             ++counters_.gated_restarts;
             ++counters_.restarts;
-            start(t_ns, y_whole_ns, r_ns2, known);
+            start(t, y_whole_ns, r_ns2, known);
             x_(0) = -prop_ns;
-            record_phase(t_ns, y_whole_ns, -prop_ns);
+            record_phase(t, y_whole_ns, -prop_ns);
             return SyncOutcome::Started;
         }
         return SyncOutcome::Gated;
@@ -138,16 +138,15 @@ SyncOutcome ApClockSync::on_beacon(const BeaconTiming& b) {
     ++updates_since_start_;
     propagation_sigma_ns_ = propagation_sigma_ns;
     rate_known_ = true;  // two beacons since the start fix a rate
-    record_phase(t_ns, y_whole_ns, -prop_ns);
+    record_phase(t, y_whole_ns, -prop_ns);
     return SyncOutcome::Updated;
 }
 
 // The offset restarts from this beacon; the rate is kept (with its predicted
 // covariance) once one has been estimated, since a crystal's rate outlives a
 // gap or a resync far better than its phase does.
-void ApClockSync::start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2,
-                        bool propagation_known) {
-    const double dt_s = started_ ? hal::seconds_of(t_ns - t_k_ns_) : 0.0;
+void ApClockSync::start(hal::UtcTime t, std::int64_t y_ns, double r_ns2, bool propagation_known) {
+    const double dt_s = started_ ? hal::seconds_of(t - t_k_) : 0.0;
     double rate = 0.0;
     double rate_var = config_.initial_rate_sigma_ppb * config_.initial_rate_sigma_ppb;
     if (started_ && rate_known_) {
@@ -158,8 +157,8 @@ void ApClockSync::start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2,
     started_ = true;
     resync_requested_ = false;
     propagation_known_ = propagation_known;
-    t_k_ns_ = t_ns;
-    t_start_ns_ = t_ns;
+    t_k_ = t;
+    t_start_ = t;
     anchor_ns_ = y_ns;
     x_ << 0.0, rate;
     p_ << r_ns2, 0.0, 0.0, rate_var;
@@ -167,12 +166,12 @@ void ApClockSync::start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2,
     consecutive_gated_ = 0;
 }
 
-void ApClockSync::predict_to(std::int64_t t_ns) {
-    const double dt_s = hal::seconds_of(t_ns - t_k_ns_);
+void ApClockSync::predict_to(hal::UtcTime t) {
+    const double dt_s = hal::seconds_of(t - t_k_);
     const Eigen::Matrix2d f = clock_model::transition_jacobian(dt_s);
     x_ = clock_model::transition(x_, dt_s);
     p_ = kalman_predict_covariance<2>(p_, f, clock_model::process_noise(dt_s, config_.noise));
-    t_k_ns_ = t_ns;
+    t_k_ = t;
     // Fold the whole ns of the offset into the anchor so x_(0) stays small.
     const std::int64_t whole = whole_of(x_(0));
     anchor_ns_ += whole;
@@ -186,15 +185,15 @@ bool ApClockSync::update(double innovation_ns, double r_ns2) {
                 .rejected;
 }
 
-void ApClockSync::record_phase(std::int64_t t_ns, std::int64_t y_ns, double y_frac_ns) {
-    phase_.push_back({t_ns, y_ns, y_frac_ns});
+void ApClockSync::record_phase(hal::UtcTime t, std::int64_t y_ns, double y_frac_ns) {
+    phase_.push_back({t, y_ns, y_frac_ns});
     while (phase_.size() > config_.allan_samples) phase_.pop_front();
 }
 
 std::optional<ApClockState> ApClockSync::state() const {
     if (!started_) return std::nullopt;
     ApClockState s;
-    s.t_utc = hal::utc_from_ns(t_k_ns_);
+    s.t_utc = t_k_;
     const std::int64_t whole = whole_of(x_(0));
     s.offset_ns = anchor_ns_ + whole;
     s.offset_frac_ns = x_(0) - static_cast<double>(whole);
@@ -209,9 +208,11 @@ std::optional<ApClockState> ApClockSync::state() const {
 // UTC = t_ap + offset(UTC); the offset changes by rate·Δt ≪ 1 ns over the
 // difference between t_ap and UTC near the epoch, so one evaluation suffices
 // (docs/sync.md).
-std::optional<MappedTime> ApClockSync::ap_to_utc(std::int64_t t_ap_ns) const {
+std::optional<MappedTime> ApClockSync::ap_to_utc(hal::ApTsfTime t_ap) const {
     const auto s = state();
     if (!s) return std::nullopt;
+    // AP clock + (UTC − AP clock) is UTC: the domains cross here, in integer ns.
+    const std::int64_t t_ap_ns = hal::to_ns(t_ap);
     const std::int64_t guess_ns = t_ap_ns + s->offset_ns;
     const OffsetAt o = offset_at(*s, hal::utc_from_ns(guess_ns), config_.noise);
     const std::int64_t frac_whole = whole_of(o.frac_ns);
@@ -225,7 +226,7 @@ std::vector<allan::AdevPoint> ApClockSync::allan_report() const {
     if (phase_.size() < 3) return {};
     std::vector<std::int64_t> gaps;
     gaps.reserve(phase_.size() - 1);
-    for (std::size_t i = 1; i < phase_.size(); ++i) gaps.push_back(phase_[i].t_ns - phase_[i - 1].t_ns);
+    for (std::size_t i = 1; i < phase_.size(); ++i) gaps.push_back((phase_[i].t - phase_[i - 1].t).count());
     std::vector<std::int64_t> sorted = gaps;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
                      sorted.end());

@@ -127,9 +127,9 @@ public:
     void request_resync() { resync_requested_ = true; }  // the next beacon restarts
 
     std::optional<ApClockState> state() const;
-    // The UTC time at which the AP clock read t_ap_ns, with its 1σ (uses the
+    // The UTC time at which the AP clock read t_ap, with its 1σ (uses the
     // state; meaningful for locating only when !includes_propagation).
-    std::optional<MappedTime> ap_to_utc(std::int64_t t_ap_ns) const;
+    std::optional<MappedTime> ap_to_utc(hal::ApTsfTime t_ap) const;
     // Overlapping ADEV of the AP clock phase over the latest run of evenly
     // spaced samples (the measured offsets; white PM from the timing noise
     // dominates the shortest τ).
@@ -138,19 +138,19 @@ public:
     const ApClockSyncConfig& config() const { return config_; }
 
 private:
-    void start(std::int64_t t_ns, std::int64_t y_ns, double r_ns2, bool propagation_known);
-    void predict_to(std::int64_t t_ns);
+    void start(hal::UtcTime t, std::int64_t y_ns, double r_ns2, bool propagation_known);
+    void predict_to(hal::UtcTime t);
     bool update(double innovation_ns, double r_ns2);
-    void record_phase(std::int64_t t_ns, std::int64_t y_ns, double y_frac_ns);
-    bool needs_restart(std::int64_t t_ns);
+    void record_phase(hal::UtcTime t, std::int64_t y_ns, double y_frac_ns);
+    bool needs_restart(hal::UtcTime t);
 
     ApClockSyncConfig config_;
     SyncCounters counters_;
     bool started_ = false;
     bool resync_requested_ = false;
     bool propagation_known_ = false;
-    std::int64_t t_k_ns_ = 0;         // filter epoch (UTC ns)
-    std::int64_t t_start_ns_ = 0;     // last (re)start, for resync_interval_s
+    hal::UtcTime t_k_;                // filter epoch
+    hal::UtcTime t_start_;            // last (re)start, for resync_interval_s
     std::int64_t anchor_ns_ = 0;      // offset = anchor_ns_ + x_(0)
     Eigen::Vector2d x_ = Eigen::Vector2d::Zero();
     Eigen::Matrix2d p_ = Eigen::Matrix2d::Zero();
@@ -159,7 +159,7 @@ private:
     int consecutive_gated_ = 0;
     bool rate_known_ = false;
     struct PhaseSample {
-        std::int64_t t_ns;
+        hal::UtcTime t;
         std::int64_t y_ns;
         double y_frac_ns;
     };

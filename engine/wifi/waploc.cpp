@@ -312,7 +312,7 @@ std::vector<Eigen::Vector3d> ApLocator::reference_positions() const {
 // With a prior the window's solution is a posterior whatever its own
 // geometry; without one it must stand on its own (HDOP, both sides of a line).
 bool ApLocator::window_solution_good() const {
-    if (!solution_.valid || !solution_.converged || hal::to_ns(solution_.t0_utc) != t0_ns_) return false;
+    if (!solution_.valid || !solution_.converged || solution_.t0_utc != t0_utc_) return false;
     if (prior_) return true;
     if (!linear_over_uncertainty()) return false;
     return solution_.hdop <= config_.max_prior_hdop && solution_.rival_cost_gap >= config_.min_prior_rival_gap &&
@@ -349,7 +349,7 @@ void ApLocator::start_new_window() {
 // its clock afresh rather than fight its data.
 void ApLocator::check_carried_clock() {
     if (!prior_ || !prior_->clock || !prior_->clock->usable) return;
-    if (const auto carried = waploc_detail::carried_offset(*prior_, t0_ns_, anchor_ns_, config_.clock)) {
+    if (const auto carried = waploc_detail::carried_offset(*prior_, t0_utc_, anchor_ns_, config_.clock)) {
         const double range_m = -carried->b0_m;
         const double slack_m = kCarriedClockGateSigma * std::sqrt(std::max(carried->var_m2, 0.0));
         if (range_m >= -slack_m && range_m <= kMaxBeaconRangeM + slack_m) return;
@@ -365,13 +365,13 @@ void ApLocator::check_carried_clock() {
 // once its set is full, so such a window restarts max_window_factor × its
 // length after that. (Counted from the window's start, a set whose positions
 // lie 30 m apart never filled in time: docs/waploc.md.)
-void ApLocator::maybe_close_window(std::int64_t t_ns) {
+void ApLocator::maybe_close_window(hal::UtcTime t) {
     if (!window_open_ || config_.clock_window_s <= 0.0) return;
-    const double age_s = hal::seconds_of(t_ns - t0_ns_);
+    const double age_s = hal::seconds_of(t - t0_utc_);
     if (age_s <= config_.clock_window_s) return;
     const bool full = refs_.size() >= config_.max_references;
     const bool stuck = config_.policy == ReferencePolicy::KeepFirst && full &&
-                       hal::seconds_of(t_ns - full_since_ns_) > config_.clock_window_s * config_.max_window_factor;
+                       hal::seconds_of(t - full_since_) > config_.clock_window_s * config_.max_window_factor;
     if (window_solution_good() || stuck) {
         start_new_window();
     }
@@ -390,17 +390,18 @@ const ApSolution& ApLocator::solve_pending() {
 
 bool ApLocator::add_deferred(const ApObservation& obs) {
     ++counters_.observations;
-    const std::int64_t t_ns = hal::to_ns(obs.t_rx_utc);
-    maybe_close_window(t_ns);
+    const hal::UtcTime t = obs.t_rx_utc;
+    const std::int64_t t_ns = hal::to_ns(t);  // T_rx − t_tx crosses clocks: in integer ns
+    maybe_close_window(t);
     if (!window_open_) {
         window_open_ = true;
-        t0_ns_ = t_ns;
+        t0_utc_ = t;
         anchor_ns_ = t_ns - hal::to_ns(obs.t_tx_ap);
         ++counters_.windows;
         check_carried_clock();
     }
     const double var_ns2 = obs.t_rx_sigma_ns * obs.t_rx_sigma_ns + obs.tx_sigma_ns * obs.tx_sigma_ns;
-    const ApPseudorange pr{t_ns, static_cast<double>(t_ns - hal::to_ns(obs.t_tx_ap) - anchor_ns_) * kMPerNs,
+    const ApPseudorange pr{t, static_cast<double>(t_ns - hal::to_ns(obs.t_tx_ap) - anchor_ns_) * kMPerNs,
                            var_ns2 * kMPerNs * kMPerNs, obs.rx_offset_m};
     const bool changed = place(obs, pr);
     dirty_ = dirty_ || changed;
@@ -411,8 +412,8 @@ bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
     for (auto& r : refs_) {
         if (r.device != obs.device) continue;
         // The same fix epoch is the same reference; without epochs, the same place.
-        const bool same = (obs.reference_utc_ns && r.epoch_utc_ns)
-                              ? *obs.reference_utc_ns == *r.epoch_utc_ns
+        const bool same = (obs.reference_utc && r.epoch_utc)
+                              ? *obs.reference_utc == *r.epoch_utc
                               : (r.rx_enu_m - obs.rx_enu_m).norm() <= config_.merge_radius_m;
         if (same) {
             r.pseudoranges.push_back(pr);
@@ -428,7 +429,7 @@ bool ApLocator::place(const ApObservation& obs, const ApPseudorange& pr) {
             return false;
         }
     }
-    return offer_reference({obs.device, obs.reference_utc_ns, obs.rx_enu_m, obs.rx_cov_enu_m2, {pr}});
+    return offer_reference({obs.device, obs.reference_utc, obs.rx_enu_m, obs.rx_cov_enu_m2, {pr}});
 }
 
 // Dynamic replacement (thesis §4.4.2): with the set full, the new position
@@ -447,7 +448,7 @@ bool ApLocator::offer_reference(ApReference ref) {
     if (refs_.size() < config_.max_references) {
         refs_.push_back(std::move(ref));
         ++counters_.references_added;
-        if (refs_.size() == config_.max_references) full_since_ns_ = refs_.back().pseudoranges.front().t_rx_ns;
+        if (refs_.size() == config_.max_references) full_since_ = refs_.back().pseudoranges.front().t_rx_utc;
         return true;
     }
     if (config_.policy == ReferencePolicy::KeepFirst || refs_.empty()) {
@@ -502,7 +503,7 @@ std::optional<std::size_t> ApLocator::bound_replacement(ApReference& ref) {
 ApSolveInput ApLocator::window_input() const {
     ApSolveInput in;
     in.references = refs_;
-    in.t0_utc = hal::utc_from_ns(t0_ns_);
+    in.t0_utc = t0_utc_;
     in.anchor_ns = anchor_ns_;
     in.prior = prior_;
     in.drift = drift_prior_;

@@ -33,7 +33,7 @@ struct ApObservation {
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();   // its covariance
     // The fix epoch: observations of one device with the same epoch share one
     // reference. Without it, observations within merge_radius_m share one.
-    std::optional<std::int64_t> reference_utc_ns;
+    std::optional<hal::UtcTime> reference_utc;
     // Where the receiver was relative to the fix (the motion between fixes,
     // interpolated): the model uses rx_enu_m + rx_offset_m, the error stays common.
     Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();
@@ -96,17 +96,17 @@ using ApPriorMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMax
 // covariance; z ~ N(0, I) before any data).
 struct ApCarriedFixError {
     std::string device;
-    std::int64_t epoch_ns = 0;
+    hal::UtcTime epoch;
 };
 
 // The AP clock a closed window hands on: b0 = c·(UTC − AP clock − anchor_ns)
-// at epoch_ns and the rate b1 (m, m/s), rows 3-4 of the prior's joint. The
+// at epoch and the rate b1 (m, m/s), rows 3-4 of the prior's joint. The
 // next window carries it to its start through the clock's two-state model
 // (engine/time's clock_model), so a clock the data pinned is not learnt
 // afresh every window. usable = false: the next window's first pseudorange
 // contradicted it (a clock stepped or restarted), and it is left out.
 struct ApCarriedClock {
-    std::int64_t epoch_ns = 0;
+    hal::UtcTime epoch;
     std::int64_t anchor_ns = 0;
     bool usable = true;
 };
@@ -224,7 +224,7 @@ double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen
 
 // A window's pseudorange, relative to the window's anchor so doubles stay small.
 struct ApPseudorange {
-    std::int64_t t_rx_ns = 0;     // UTC
+    hal::UtcTime t_rx_utc;
     double p_rel_m = 0.0;         // c·((T_rx − t_tx) − anchor_ns)
     double timing_var_m2 = 0.0;   // c²·(σ_rx² + σ_tx²)
     Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();  // receiver − reference position
@@ -233,7 +233,7 @@ struct ApPseudorange {
 // One reference position (one GNSS fix of one device) and the pseudoranges taken there.
 struct ApReference {
     std::string device;
-    std::optional<std::int64_t> epoch_utc_ns;  // the fix epoch, when the observations named one
+    std::optional<hal::UtcTime> epoch_utc;  // the fix epoch, when the observations named one
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();
     std::vector<ApPseudorange> pseudoranges;
@@ -290,9 +290,9 @@ public:
     std::optional<std::int64_t> window_anchor_ns() const {
         return window_open_ ? std::optional<std::int64_t>(anchor_ns_) : std::nullopt;
     }
-    // The open window's start (t0, UTC ns), if a window is open.
-    std::optional<std::int64_t> window_start_ns() const {
-        return window_open_ ? std::optional<std::int64_t>(t0_ns_) : std::nullopt;
+    // The open window's start (t0), if a window is open.
+    std::optional<hal::UtcTime> window_start() const {
+        return window_open_ ? std::optional<hal::UtcTime>(t0_utc_) : std::nullopt;
     }
     void start_new_window();  // on demand (e.g. a requested AP re-sync)
     // A known position (e.g. a stored map entry) as the prior of the current and
@@ -311,7 +311,7 @@ public:
     const std::vector<ApReference>& references() const { return refs_; }
 
 private:
-    void maybe_close_window(std::int64_t t_ns);
+    void maybe_close_window(hal::UtcTime t);
     void check_carried_clock();
     bool window_solution_good() const;
     bool linear_over_uncertainty() const;
@@ -331,8 +331,8 @@ private:
     std::optional<ApDriftPrior> drift_prior_;
     std::optional<ApOffsetPrior> offset_prior_;
     bool window_open_ = false;
-    std::int64_t t0_ns_ = 0;
-    std::int64_t full_since_ns_ = 0;  // keep-first: when the window's set filled
+    hal::UtcTime t0_utc_;
+    hal::UtcTime full_since_;  // keep-first: when the window's set filled
     std::int64_t anchor_ns_ = 0;
     bool dirty_ = false;
 };

@@ -19,20 +19,20 @@ constexpr double kKnownClockSigmaM = 0.01;
 constexpr double kKnownClockRateSigmaMps = 1e-3;
 
 // A reference's epoch: its fix's, else the mean time of its pseudoranges.
-std::int64_t reference_epoch_ns(const ApReference& ref) {
-    if (ref.epoch_utc_ns) return *ref.epoch_utc_ns;
-    if (ref.pseudoranges.empty()) return 0;
-    const std::int64_t first = ref.pseudoranges.front().t_rx_ns;
+hal::UtcTime reference_epoch(const ApReference& ref) {
+    if (ref.epoch_utc) return *ref.epoch_utc;
+    if (ref.pseudoranges.empty()) return hal::UtcTime{};
+    const hal::UtcTime first = ref.pseudoranges.front().t_rx_utc;
     std::int64_t sum = 0;  // offsets from the first: seconds, far from overflow
-    for (const auto& pr : ref.pseudoranges) sum += pr.t_rx_ns - first;
-    return first + sum / static_cast<std::int64_t>(ref.pseudoranges.size());
+    for (const auto& pr : ref.pseudoranges) sum += (pr.t_rx_utc - first).count();
+    return first + hal::Duration{sum / static_cast<std::int64_t>(ref.pseudoranges.size())};
 }
 
 // The clock part of the offsets' prior: the two-state clock process (white FM
 // + random-walk FM) run from the earliest reference epoch, offset-offset terms
 // Cov(o_j, o_k) = [F(t_k − t_j)·P_j]₀₀ for t_j ≤ t_k, in m².
 template <int N>
-typename Problem<N>::RefMat clock_offsets_cov(const std::vector<std::int64_t>& epochs, const ClockNoise& noise) {
+typename Problem<N>::RefMat clock_offsets_cov(const std::vector<hal::UtcTime>& epochs, const ClockNoise& noise) {
     const auto k = static_cast<Eigen::Index>(epochs.size());
     typename Problem<N>::RefMat c = Problem<N>::RefMat::Zero(k, k);
     std::vector<Eigen::Index> order(epochs.size());
@@ -61,7 +61,8 @@ typename Problem<N>::RefMat clock_offsets_cov(const std::vector<std::int64_t>& e
 // A servo-held clock (ApOffsetPrior::correlation_s > 0): its departure from
 // UTC is Gauss-Markov, Cov(o_j, o_k) = σ²·exp(−|t_j − t_k|/τ), in m².
 template <int N>
-typename Problem<N>::RefMat held_clock_offsets_cov(const std::vector<std::int64_t>& epochs, double sigma_m, double tau_s) {
+typename Problem<N>::RefMat held_clock_offsets_cov(const std::vector<hal::UtcTime>& epochs, double sigma_m,
+                                                   double tau_s) {
     const auto k = static_cast<Eigen::Index>(epochs.size());
     typename Problem<N>::RefMat c(k, k);
     for (Eigen::Index i = 0; i < k; ++i) {
@@ -76,8 +77,8 @@ typename Problem<N>::RefMat held_clock_offsets_cov(const std::vector<std::int64_
 // A re-copied clock's departures from its reference, shared between the
 // references by how likely they lie in one copy interval (ApOffsetPrior).
 template <int N>
-void add_copy_departures(typename Problem<N>::RefMat& c, const std::vector<std::int64_t>& epochs, const ApOffsetPrior& prior,
-                         const ClockNoise& clock) {
+void add_copy_departures(typename Problem<N>::RefMat& c, const std::vector<hal::UtcTime>& epochs,
+                         const ApOffsetPrior& prior, const ClockNoise& clock) {
     const auto k = static_cast<Eigen::Index>(epochs.size());
     for (Eigen::Index i = 0; i < k; ++i) {
         for (Eigen::Index j = 0; j < k; ++j) {
@@ -127,7 +128,7 @@ typename Problem<N>::RefMat fix_error_rho(const std::vector<typename Problem<N>:
             const auto& rj = refs[static_cast<std::size_t>(j)];
             const auto& rk = refs[static_cast<std::size_t>(k)];
             if (rj.device != rk.device) continue;
-            rho(j, k) = std::exp(-std::abs(hal::seconds_of(rj.epoch_ns - rk.epoch_ns)) / tau_s);
+            rho(j, k) = std::exp(-std::abs(hal::seconds_of(rj.epoch - rk.epoch)) / tau_s);
             rho(k, j) = rho(j, k);
         }
     }
@@ -148,13 +149,13 @@ void add_carried_fix_errors(Problem<N>& pb, const ApPositionPrior& prior, std::v
                             double tau_s) {
     for (const auto& fe : prior.fix_errors) {
         if (pb.carry.size() == kMaxCarriedFixErrors) break;
-        pb.carry.push_back({device_index(devices, fe.device), fe.epoch_ns});
+        pb.carry.push_back({device_index(devices, fe.device), fe.epoch});
     }
     for (auto& r : pb.refs) {
         for (std::size_t c = 0; c < pb.carry.size(); ++c) {
             if (pb.carry[c].device != r.device) continue;
             r.carry = static_cast<int>(c);
-            r.carry_rho = std::exp(-std::abs(hal::seconds_of(r.epoch_ns - pb.carry[c].epoch_ns)) / tau_s);
+            r.carry_rho = std::exp(-std::abs(hal::seconds_of(r.epoch - pb.carry[c].epoch)) / tau_s);
         }
     }
 }
@@ -189,7 +190,7 @@ void add_joint_prior(Problem<N>& pb, const ApPositionPrior& prior, const ClockNo
         for (Eigen::Index j = 0; j < n; ++j) cov(i, j) = prior.joint_cov(rows[static_cast<std::size_t>(i)], rows[static_cast<std::size_t>(j)]);
     }
     if (pb.clock_carried) {
-        const ClockCarry step = clock_carry(*prior.clock, pb.t0_ns, pb.anchor_ns, noise);
+        const ClockCarry step = clock_carry(*prior.clock, pb.t0_utc, pb.anchor_ns, noise);
         ApPriorMat t = ApPriorMat::Identity(n, n);
         t.block<2, 2>(k, k) = step.f;
         pb.joint_mean = t * pb.joint_mean;
@@ -202,12 +203,12 @@ void add_joint_prior(Problem<N>& pb, const ApPositionPrior& prior, const ClockNo
 
 // Each device's last reference epoch in the window, the latest devices first.
 template <int N>
-std::vector<std::pair<int, std::int64_t>> device_ends(const Problem<N>& pb) {
-    std::vector<std::pair<int, std::int64_t>> ends;
+std::vector<std::pair<int, hal::UtcTime>> device_ends(const Problem<N>& pb) {
+    std::vector<std::pair<int, hal::UtcTime>> ends;
     for (const auto& r : pb.refs) {
         const auto it = std::find_if(ends.begin(), ends.end(), [&](const auto& e) { return e.first == r.device; });
-        if (it == ends.end()) ends.emplace_back(r.device, r.epoch_ns);
-        else it->second = std::max(it->second, r.epoch_ns);
+        if (it == ends.end()) ends.emplace_back(r.device, r.epoch);
+        else it->second = std::max(it->second, r.epoch);
     }
     std::stable_sort(ends.begin(), ends.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
     if (ends.size() > kMaxCarriedFixErrors) ends.resize(kMaxCarriedFixErrors);
@@ -218,11 +219,13 @@ std::vector<std::pair<int, std::int64_t>> device_ends(const Problem<N>& pb) {
 // the fix errors z_end at each device's last epoch here.
 template <int N>
 void carry_covariances(const Problem<N>& pb, const typename Problem<N>::LosMat& a,
-                       const std::vector<std::pair<int, std::int64_t>>& ends, double tau_s,
+                       const std::vector<std::pair<int, hal::UtcTime>>& ends, double tau_s,
                        typename Problem<N>::Mat& cs, typename Problem<N>::Mat& g) {
     const auto k = pb.ref_count();
     const auto m = pb.z_count();
-    const auto rho = [&](std::int64_t t1, std::int64_t t2) { return std::exp(-std::abs(hal::seconds_of(t1 - t2)) / tau_s); };
+    const auto rho = [&](hal::UtcTime t1, hal::UtcTime t2) {
+        return std::exp(-std::abs(hal::seconds_of(t1 - t2)) / tau_s);
+    };
     typename Problem<N>::RefMat c = pb.clock_cov;
     for (Eigen::Index j = 0; j < k; ++j) c(j, j) += std::max(a.col(j).squaredNorm(), 1e-6);
     pb.add_fix_error_correlation(a, c, false);
@@ -237,22 +240,24 @@ void carry_covariances(const Problem<N>& pb, const typename Problem<N>::LosMat& 
             cs.block(k + 3 * r.carry, j, 3, 1) = r.carry_rho * a.col(j);
         }
         for (std::size_t e = 0; e < ends.size(); ++e) {
-            if (ends[e].first == r.device) g.block(3 * static_cast<Eigen::Index>(e), j, 3, 1) = rho(ends[e].second, r.epoch_ns) * a.col(j);
+            if (ends[e].first != r.device) continue;
+            g.block(3 * static_cast<Eigen::Index>(e), j, 3, 1) = rho(ends[e].second, r.epoch) * a.col(j);
         }
     }
     for (std::size_t e = 0; e < ends.size(); ++e) {
         for (std::size_t c2 = 0; c2 < pb.carry.size(); ++c2) {
             if (pb.carry[c2].device != ends[e].first) continue;
             g.block(3 * static_cast<Eigen::Index>(e), k + 3 * static_cast<Eigen::Index>(c2), 3, 3) =
-                rho(ends[e].second, pb.carry[c2].epoch_ns) * Eigen::Matrix3d::Identity();
+                rho(ends[e].second, pb.carry[c2].epoch) * Eigen::Matrix3d::Identity();
         }
     }
 }
 
 }  // namespace
 
-ClockCarry clock_carry(const ApCarriedClock& clock, std::int64_t t0_ns, std::int64_t anchor_ns, const ClockNoise& noise) {
-    const double dt_s = hal::seconds_of(t0_ns - clock.epoch_ns);
+ClockCarry clock_carry(const ApCarriedClock& clock, hal::UtcTime t0_utc, std::int64_t anchor_ns,
+                       const ClockNoise& noise) {
+    const double dt_s = hal::seconds_of(t0_utc - clock.epoch);
     ClockCarry out;
     out.f = clock_model::transition_jacobian(dt_s);
     out.shift_m = static_cast<double>(clock.anchor_ns - anchor_ns) * kMPerNs;
@@ -260,10 +265,10 @@ ClockCarry clock_carry(const ApCarriedClock& clock, std::int64_t t0_ns, std::int
     return out;
 }
 
-std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, std::int64_t t0_ns, std::int64_t anchor_ns,
+std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, hal::UtcTime t0_utc, std::int64_t anchor_ns,
                                             const ClockNoise& noise) {
     if (!prior.clock || !prior.clock->usable || prior.joint_mean.size() < 5) return std::nullopt;
-    const ClockCarry step = clock_carry(*prior.clock, t0_ns, anchor_ns, noise);
+    const ClockCarry step = clock_carry(*prior.clock, t0_utc, anchor_ns, noise);
     const Eigen::Vector2d mean = prior.joint_mean.segment<2>(3);
     const Eigen::Matrix2d cov = prior.joint_cov.block<2, 2>(3, 3);
     const Eigen::Matrix2d carried = step.f * cov * step.f.transpose() + step.q_m2;
@@ -275,18 +280,18 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
     Problem<N> pb;
     pb.config = &config;
     pb.ap_up_m = ap_up_m;
-    std::vector<std::int64_t> epochs;
+    std::vector<hal::UtcTime> epochs;
     // Within a reference's span (its pseudoranges lie around the fix) the clock
     // wanders too (row_wander_m2).
     std::vector<std::string_view> devices;
     for (const auto& ref : in.references) {
-        const std::int64_t epoch = reference_epoch_ns(ref);
+        const hal::UtcTime epoch = reference_epoch(ref);
         const int k = static_cast<int>(pb.refs.size());
         pb.refs.push_back({ref.rx_enu_m, covariance_chol(ref.rx_cov_enu_m2), device_index(devices, ref.device), epoch});
         epochs.push_back(epoch);
         for (const auto& pr : ref.pseudoranges) {
-            const double near_s = std::abs(hal::seconds_of(pr.t_rx_ns - epoch));
-            pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, hal::seconds_of(pr.t_rx_ns - hal::to_ns(in.t0_utc)),
+            const double near_s = std::abs(hal::seconds_of(pr.t_rx_utc - epoch));
+            pb.rows.push_back({ref.rx_enu_m + pr.rx_offset_m, hal::seconds_of(pr.t_rx_utc - in.t0_utc),
                                pr.p_rel_m, pr.timing_var_m2 + row_wander_m2(in, config, near_s), k});
         }
     }
@@ -296,7 +301,7 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
         add_copy_departures<N>(pb.clock_cov, epochs, *in.offset, config.clock);
     }
     if (config.fix_error_correlation_s > 0.0) pb.fix_rho = fix_error_rho<N>(pb.refs, config.fix_error_correlation_s);
-    pb.t0_ns = hal::to_ns(in.t0_utc);
+    pb.t0_utc = in.t0_utc;
     pb.anchor_ns = in.anchor_ns;
     pb.held_clock = held_clock(in.offset);
     const bool carried_z = in.prior && !in.prior->fix_errors.empty() && config.fix_error_correlation_s > 0.0;
@@ -323,9 +328,9 @@ Problem<N> build_problem(const ApSolveInput& in, const ApLocatorConfig& config, 
 // The earliest reference epoch, where the offsets' clock part starts at 0:
 // there the clock is the line b0 + b1·t alone.
 template <int N>
-std::int64_t earliest_epoch_ns(const Problem<N>& pb) {
-    std::int64_t t = pb.refs.front().epoch_ns;
-    for (const auto& r : pb.refs) t = std::min(t, r.epoch_ns);
+hal::UtcTime earliest_epoch(const Problem<N>& pb) {
+    hal::UtcTime t = pb.refs.front().epoch;
+    for (const auto& r : pb.refs) t = std::min(t, r.epoch);
     return t;
 }
 
@@ -343,7 +348,7 @@ ApPositionPrior next_window_prior(const Problem<N>& pb, const typename Problem<N
     using Mat = typename Problem<N>::Mat;
     constexpr int kP = Problem<N>::kPos;
     const bool clock = pb.config->carry_clock && !pb.held_clock && !pb.refs.empty();
-    const auto ends = tau_s > 0.0 ? device_ends(pb) : std::vector<std::pair<int, std::int64_t>>{};
+    const auto ends = tau_s > 0.0 ? device_ends(pb) : std::vector<std::pair<int, hal::UtcTime>>{};
     const auto s_n = pb.ref_count() + pb.z_count();
     const auto zn = 3 * static_cast<Eigen::Index>(ends.size());
     const Eigen::Index cn = clock ? 2 : 0;
@@ -355,12 +360,12 @@ ApPositionPrior next_window_prior(const Problem<N>& pb, const typename Problem<N
         at = cs.ldlt().solve(g.transpose());
         eta = Mat::Identity(zn, zn) - g * at;
     }
-    const std::int64_t epoch = clock ? earliest_epoch_ns(pb) : 0;
+    const hal::UtcTime epoch = clock ? earliest_epoch(pb) : hal::UtcTime{};
     Mat l = Mat::Zero(kP + cn + zn, pb.size());
     for (int i = 0; i < kP; ++i) l(i, i) = 1.0;
     if (clock) {
         l(kP, N - 2) = 1.0;
-        l(kP, N - 1) = hal::seconds_of(epoch - pb.t0_ns);
+        l(kP, N - 1) = hal::seconds_of(epoch - pb.t0_utc);
         l(kP + 1, N - 1) = 1.0;
     }
     l.block(kP + cn, N, zn, s_n) = at.transpose();

@@ -14,6 +14,7 @@
 
 #include "engine/wifi/locate_common.hpp"
 #include "engine/wifi/waploc.hpp"
+#include "hal/time.hpp"
 
 namespace seampos::engine::waploc_detail {
 
@@ -57,7 +58,7 @@ struct Problem {
         Eigen::Vector3d rx;   // the fix (the line of sight of its error)
         Eigen::Matrix3d rx_cov_chol;  // L of the fix's covariance L·Lᵀ
         int device = 0;       // fixes of one device share a slowly varying error
-        std::int64_t epoch_ns = 0;
+        hal::UtcTime epoch;
         int carry = -1;       // its device's carried fix error z (index into `carry`), −1: none
         double carry_rho = 0.0;  // exp(−|t − t_carry|/τ)
     };
@@ -65,7 +66,7 @@ struct Problem {
     // after the offsets, e = L·z at its epoch.
     struct Carry {
         int device = 0;
-        std::int64_t epoch_ns = 0;
+        hal::UtcTime epoch;
     };
     // The offsets' prior given the carried z: o ~ N(b·z, info⁻¹).
     struct OffsetPrior {
@@ -84,7 +85,7 @@ struct Problem {
     ApPriorMat joint_info;
     ApPriorVec joint_mean;
     double ap_up_m = 0.0;
-    std::int64_t t0_ns = 0;       // the window's start and anchor (the clock's coordinates)
+    hal::UtcTime t0_utc;          // the window's start and anchor (the clock's coordinates)
     std::int64_t anchor_ns = 0;
     bool held_clock = false;      // a servo-held clock's line is known: nothing to carry
     bool clock_carried = false;   // the joint prior holds a carried clock (b0, b1)
@@ -219,7 +220,7 @@ struct Problem {
     }
 };
 
-// A carried clock (ApPositionPrior::clock) at a window starting at t0_ns with
+// A carried clock (ApPositionPrior::clock) at a window starting at t0_utc with
 // anchor_ns: [b0, b1] ↦ f·[b0, b1] + [shift_m, 0], plus q_m2, the clock's
 // two-state process noise over the gap (m², m²/s, m²/s²).
 struct ClockCarry {
@@ -227,7 +228,8 @@ struct ClockCarry {
     double shift_m = 0.0;
     Eigen::Matrix2d q_m2 = Eigen::Matrix2d::Zero();
 };
-ClockCarry clock_carry(const ApCarriedClock& clock, std::int64_t t0_ns, std::int64_t anchor_ns, const ClockNoise& noise);
+ClockCarry clock_carry(const ApCarriedClock& clock, hal::UtcTime t0_utc, std::int64_t anchor_ns,
+                       const ClockNoise& noise);
 
 // The carried clock's b0 at that window's start: mean (m) and variance (m²);
 // none without a usable carried clock.
@@ -235,7 +237,7 @@ struct CarriedOffset {
     double b0_m = 0.0;
     double var_m2 = 0.0;
 };
-std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, std::int64_t t0_ns, std::int64_t anchor_ns,
+std::optional<CarriedOffset> carried_offset(const ApPositionPrior& prior, hal::UtcTime t0_utc, std::int64_t anchor_ns,
                                             const ClockNoise& noise);
 
 template <int N>

@@ -78,7 +78,7 @@ double correlated_fix_count(const std::vector<FtmReference>& refs, const FtmRefe
     double n = 0.0;
     for (const auto& other : refs) {
         if (other.device != ref.device) continue;
-        const double dt_s = static_cast<double>(other.epoch_utc_ns - ref.epoch_utc_ns) * 1e-9;
+        const double dt_s = static_cast<double>((other.epoch_utc - ref.epoch_utc).count()) * 1e-9;
         n += std::exp(-std::abs(dt_s) / tau_s);
     }
     return std::max(n, 1.0);
@@ -244,9 +244,9 @@ FtmLocator::FtmLocator(FtmLocatorConfig config) : config_(config) {}
 
 bool FtmLocator::add(const FtmObservation& obs) {
     ++counters_.observations;
-    const FtmRangeSample sample{obs.t_utc_ns, obs.range_m, obs.range_var_m2, obs.rx_offset_m};
+    const FtmRangeSample sample{obs.t_utc, obs.range_m, obs.range_var_m2, obs.rx_offset_m};
     for (auto& r : refs_) {
-        if (r.device == obs.device && r.epoch_utc_ns == obs.reference_utc_ns) {
+        if (r.device == obs.device && r.epoch_utc == obs.reference_utc) {
             r.ranges.push_back(sample);
             if (r.ranges.size() > config_.max_ranges_per_reference) r.ranges.erase(r.ranges.begin());
             dirty_ = true;
@@ -259,7 +259,7 @@ bool FtmLocator::add(const FtmObservation& obs) {
             return false;
         }
     }
-    const bool changed = offer({obs.device, obs.reference_utc_ns, obs.rx_enu_m, obs.rx_cov_enu_m2, {sample}});
+    const bool changed = offer({obs.device, obs.reference_utc, obs.rx_enu_m, obs.rx_cov_enu_m2, {sample}});
     dirty_ = dirty_ || changed;
     return changed;
 }
@@ -343,7 +343,7 @@ Eigen::MatrixXd correlated_information(const std::vector<FtmReference>& refs, co
             if (&ri == &rj) {
                 rho = 1.0;
             } else if (ri.device == rj.device && tau_s > 0.0) {
-                rho = std::exp(-std::abs(static_cast<double>(ri.epoch_utc_ns - rj.epoch_utc_ns)) * 1e-9 / tau_s);
+                rho = std::exp(-std::abs(static_cast<double>((ri.epoch_utc - rj.epoch_utc).count())) * 1e-9 / tau_s);
             }
             c(i, j) = rho * rows[i].fix_part.dot(rows[j].fix_part);
         }

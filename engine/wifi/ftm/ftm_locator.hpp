@@ -17,23 +17,24 @@
 #include <vector>
 
 #include "engine/wifi/locate_common.hpp"
+#include "hal/time.hpp"
 
 namespace seampos::engine {
 
 // One FTM range paired with the device's GNSS position.
 struct FtmObservation {
     std::string device;
-    std::int64_t t_utc_ns = 0;           // the range's time in UTC
+    hal::UtcTime t_utc;                  // the range's time
     double range_m = 0.0;                // as reported (bias included)
     double range_var_m2 = 0.0;           // the reported spread
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();           // the reference fix
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();  // its covariance
-    std::int64_t reference_utc_ns = 0;   // the fix epoch: one reference per (device, epoch)
+    hal::UtcTime reference_utc;          // the fix epoch: one reference per (device, epoch)
     Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();  // receiver − fix (interpolated motion)
 };
 
 struct FtmRangeSample {
-    std::int64_t t_utc_ns = 0;
+    hal::UtcTime t_utc;
     double range_m = 0.0;
     double range_var_m2 = 0.0;
     Eigen::Vector3d rx_offset_m = Eigen::Vector3d::Zero();
@@ -42,7 +43,7 @@ struct FtmRangeSample {
 // One fix epoch of one device and the ranges to this AP taken in its interval.
 struct FtmReference {
     std::string device;
-    std::int64_t epoch_utc_ns = 0;
+    hal::UtcTime epoch_utc;
     Eigen::Vector3d rx_enu_m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d rx_cov_enu_m2 = Eigen::Matrix3d::Identity();
     std::vector<FtmRangeSample> ranges;

@@ -36,7 +36,7 @@ inline engine::ApObservation beacon_observation(const std::string& device, std::
     o.tx_sigma_ns = 0.0;
     o.rx_enu_m = rx_reported_m;
     o.rx_cov_enu_m2 = Eigen::Matrix3d::Identity() * fix_sigma_m * fix_sigma_m;
-    o.reference_utc_ns = epoch_utc_ns;
+    o.reference_utc = hal::utc_from_ns(epoch_utc_ns);
     return o;
 }
 

@@ -44,11 +44,11 @@ std::vector<FtmReference> synthetic(std::mt19937_64& rng, const Eigen::Vector3d&
         if (i > 0) fix_z = a * fix_z + std::sqrt(1.0 - a * a) * Eigen::Vector2d(z(rng), z(rng));
         FtmReference r;
         r.device = "d1";
-        r.epoch_utc_ns = static_cast<std::int64_t>(i) * 4'000'000'000;
+        r.epoch_utc = hal::utc_from_ns(static_cast<std::int64_t>(i) * 4'000'000'000);
         r.rx_enu_m = truth + Eigen::Vector3d(kFixSigmaM * fix_z.x(), kFixSigmaM * fix_z.y(), 0.0);
         r.rx_cov_enu_m2 = Eigen::Vector3d(kFixSigmaM * kFixSigmaM, kFixSigmaM * kFixSigmaM, 4.0).asDiagonal();
         const double range = (truth - ap).norm() + kBiasM + kRangeSigmaM * z(rng) + (i == 5 ? outlier_m : 0.0);
-        r.ranges.push_back({i, range, kRangeSigmaM * kRangeSigmaM, Eigen::Vector3d::Zero()});
+        r.ranges.push_back({hal::utc_from_ns(i), range, kRangeSigmaM * kRangeSigmaM, Eigen::Vector3d::Zero()});
         refs.push_back(r);
     }
     return refs;
@@ -159,8 +159,8 @@ TEST(FtmLocator, ReferencesStayBoundedAndBoundIsFinite) {
     const auto refs = synthetic(rng, kAp, 400, walk);
     for (std::size_t i = 0; i < refs.size(); ++i) {
         const auto& r = refs[i];
-        loc.add({"d1", r.epoch_utc_ns, r.ranges[0].range_m, r.ranges[0].range_var_m2, r.rx_enu_m, r.rx_cov_enu_m2,
-                 r.epoch_utc_ns, Eigen::Vector3d::Zero()});
+        loc.add({"d1", r.epoch_utc, r.ranges[0].range_m, r.ranges[0].range_var_m2, r.rx_enu_m, r.rx_cov_enu_m2,
+                 r.epoch_utc, Eigen::Vector3d::Zero()});
         if (i % 20 == 19) loc.solve_pending();
     }
     EXPECT_EQ(loc.references().size(), 10U);

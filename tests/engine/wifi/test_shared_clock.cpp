@@ -55,7 +55,7 @@ TEST(SharedClock, AMessageIsWhatTheDataAloneSayWhateverThePrior) {
     const double post_var = wide.cov_state(2, 2) / (engine::kMPerNs * engine::kMPerNs);
     EXPECT_LT(post_var, a->var_ns2);
     EXPECT_LT(post_var, 58.7 * 58.7);
-    EXPECT_LT(std::abs(hal::seconds_of(a->t_ns - kUtc0Ns)), 1.0);  // at the window's start
+    EXPECT_LT(std::abs(hal::seconds_of(hal::to_ns(a->t_utc) - kUtc0Ns)), 1.0);  // at the window's start
 }
 
 // A held clock's window, or one without a set-once prior, has no message.
@@ -76,7 +76,7 @@ TEST(SharedClock, APriorCombinesTheOthersMessagesByIntersection) {
     const ApOffsetPrior base{0.0, 58.7, 0.0};
     engine::SharedClockModel model;
     model.reference_sigma_ns = 1.0;
-    const std::int64_t t0 = kUtc0Ns;
+    const hal::UtcTime t0 = hal::utc_from_ns(kUtc0Ns);
     const SharedClockMessage m{t0, 30.0, 100.0, 0.0, 0.0};
     const auto one = engine::shared_clock_prior(base, t0, {m}, model);
     const auto two = engine::shared_clock_prior(base, t0, {m, m}, model);
@@ -93,7 +93,7 @@ TEST(SharedClock, APriorCombinesTheOthersMessagesByIntersection) {
     EXPECT_NEAR(gated.prior.utc_minus_ap_ns, one.prior.utc_minus_ap_ns, 1e-9);
 
     // 100 s earlier with a rate of 0.1 ns/s (σ 0.01 ns/s): 10 ns on, wider.
-    const SharedClockMessage early{t0 - 100'000'000'000LL, 20.0, 100.0, 0.1, 1e-4};
+    const SharedClockMessage early{t0 - hal::Duration{100'000'000'000LL}, 20.0, 100.0, 0.1, 1e-4};
     const auto moved = engine::shared_clock_prior(base, t0, {early}, model);
     const double var = 100.0 + 1e-4 * 1e4 + model.clock.h0 / 2.0 * 100.0 * 1e18 + 2.0;
     const double moved_info = 1.0 / (58.7 * 58.7) + 1.0 / var;

@@ -122,7 +122,9 @@ TEST(Sync, RateIsEstimatedAndPropagationFlagged) {
     // Without the range, the offset holds d/c (100 ns at 30 m).
     const double off = static_cast<double>(s->offset_ns - kApBootOffsetNs) + s->offset_frac_ns - clk.frac_ns;
     EXPECT_NEAR(off, 30.0 / engine::kSpeedOfLightMps * 1e9, 5.0);
-    const auto utc = sync.ap_to_utc(kUtc0Ns + 99 * kBeaconNs - kApBootOffsetNs - std::llround(clk.frac_ns));
+    const hal::ApTsfTime t_ap =
+        hal::ap_tsf_from_ns(kUtc0Ns + 99 * kBeaconNs - kApBootOffsetNs - std::llround(clk.frac_ns));
+    const auto utc = sync.ap_to_utc(t_ap);
     ASSERT_TRUE(utc);
     EXPECT_NEAR(static_cast<double>(hal::to_ns(utc->t_utc) - (kUtc0Ns + 99 * kBeaconNs)), 100.0, 6.0);
 }

@@ -230,7 +230,7 @@ TEST(WaplocSynced, ACarriedClockReachesTheNextWindowThroughTheClockModel) {
     cfg.carry_clock = true;
     engine::ApPositionPrior prior{{1.0, 2.0, 0.0}, 4.0 * Eigen::Matrix3d::Identity(), false, {}, {}, {}};
     prior.from_closed_window = true;
-    prior.clock = engine::ApCarriedClock{kUtc0Ns, 1'000, true};
+    prior.clock = engine::ApCarriedClock{hal::utc_from_ns(kUtc0Ns), 1'000, true};
     prior.joint_mean.resize(5);
     prior.joint_mean << 1.0, 2.0, 0.0, 30.0, 0.5;  // b0 30 m, b1 0.5 m/s
     prior.joint_cov = engine::ApPriorMat::Identity(5, 5);
@@ -256,7 +256,7 @@ TEST(WaplocSynced, ACarriedClockReachesTheNextWindowThroughTheClockModel) {
     EXPECT_NEAR(cov(2, 2), expect_cov(0, 0), 1e-9);
     EXPECT_NEAR(cov(2, 3), expect_cov(0, 1), 1e-9);
     EXPECT_NEAR(cov(0, 2), 0.5, 1e-9);  // F's first row on [b0, b1] keeps east·b0
-    const auto carried = engine::waploc_detail::carried_offset(prior, hal::to_ns(in.t0_utc), in.anchor_ns, cfg.clock);
+    const auto carried = engine::waploc_detail::carried_offset(prior, in.t0_utc, in.anchor_ns, cfg.clock);
     ASSERT_TRUE(carried);
     EXPECT_NEAR(carried->b0_m, pb.joint_mean(2), 1e-9);
     EXPECT_NEAR(carried->var_m2, cov(2, 2), 1e-9);

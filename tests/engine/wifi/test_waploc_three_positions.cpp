@@ -61,7 +61,7 @@ double bound_m(const std::vector<double>& epochs_s, const Eigen::Vector3d& ap_m,
             o.rx_cov_enu_m2 = Eigen::Vector3d(kFixSigmaPerAxisM * kFixSigmaPerAxisM,
                                               kFixSigmaPerAxisM * kFixSigmaPerAxisM, 9.0)
                                   .asDiagonal();
-            o.reference_utc_ns = fix_ns;
+            o.reference_utc = hal::utc_from_ns(fix_ns);
             o.rx_offset_m = walk_enu_m(t_s) - o.rx_enu_m;
             locator.add_deferred(o);
         }

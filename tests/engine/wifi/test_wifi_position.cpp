@@ -125,19 +125,20 @@ TEST(WifiPosition, WindowRangesCombineUnderTheirCommonClockError) {
     };
     const std::vector<ApRangeInput> five{range(10, 2, 1.5, 0), range(11, 2, 1.5, 0), range(12, 2, 1.5, 0),
                                          range(13, 2, 1.5, 0), range(14, 2, 1.5, 0)};
-    const std::vector<std::int64_t> t{0, 100'000'000, 200'000'000, 300'000'000, 400'000'000};
+    const std::vector<hal::UtcTime> t{hal::utc_from_ns(0), hal::utc_from_ns(100'000'000), hal::utc_from_ns(200'000'000),
+                                      hal::utc_from_ns(300'000'000), hal::utc_from_ns(400'000'000)};
     const ApRangeInput mean = engine::combine_window_ranges(five, t);
     EXPECT_NEAR(mean.range_m, 12.0, 1e-9);
     EXPECT_NEAR(mean.range_sigma_m, std::sqrt(4.0 / 5.0 + 2.25), 1e-9);
 
     const double tau_s = 1.0, dt_s = 0.5;
     const std::vector<ApRangeInput> two{range(20, 2, 1.5, tau_s), range(22, 2, 1.5, tau_s)};
-    const ApRangeInput held = engine::combine_window_ranges(two, {0, 500'000'000});
+    const ApRangeInput held = engine::combine_window_ranges(two, {hal::utc_from_ns(0), hal::utc_from_ns(500'000'000)});
     const double rho = std::exp(-dt_s / tau_s);
     EXPECT_NEAR(held.range_m, 21.0, 1e-9);
     EXPECT_NEAR(held.range_sigma_m, std::sqrt((4.0 + 2.25 * (1.0 + rho)) / 2.0), 1e-9);
     // A lone range is itself.
-    const ApRangeInput one = engine::combine_window_ranges({two.front()}, {0});
+    const ApRangeInput one = engine::combine_window_ranges({two.front()}, {hal::utc_from_ns(0)});
     EXPECT_DOUBLE_EQ(one.range_m, 20.0);
     EXPECT_NEAR(one.range_sigma_m, two.front().range_sigma_m, 1e-12);
 }
