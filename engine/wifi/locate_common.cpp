@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/wifi/waploc.hpp"
+#include "engine/estimation/crlb.hpp"
 
 namespace seampos::engine {
 
@@ -49,6 +49,13 @@ std::optional<std::size_t> hdop_replacement(std::vector<Eigen::Vector3d> positio
         }
     }
     return best_i;
+}
+
+double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen::Vector3d& ap_m) {
+    if (references_m.size() < 3) return crlb::kUnbounded;
+    const auto b = crlb::pseudorange_bound(references_m, ap_m,
+                                           std::vector<double>(references_m.size(), 1.0), 2);
+    return b.bounded ? b.horizontal_rmse_m : crlb::kUnbounded;
 }
 
 }  // namespace seampos::engine

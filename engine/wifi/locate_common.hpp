@@ -36,4 +36,8 @@ std::optional<std::size_t> hdop_replacement(std::vector<Eigen::Vector3d> positio
                                             const Eigen::Vector3d& candidate_m,
                                             const std::optional<Eigen::Vector3d>& ap_m);
 
+// HDOP of reference positions seen from an AP at ap_m (2D position + bias,
+// unit σ; App A.3). +infinity when singular (fewer than 3 or collinear along the view).
+double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen::Vector3d& ap_m);
+
 }  // namespace seampos::engine

@@ -231,13 +231,6 @@ Eigen::Matrix<double, 1, 5> jacobian3(const State3& x, const Eigen::Vector3d& rx
 
 }  // namespace waploc_model
 
-double waploc_hdop(const std::vector<Eigen::Vector3d>& references_m, const Eigen::Vector3d& ap_m) {
-    if (references_m.size() < 3) return crlb::kUnbounded;
-    const auto b = crlb::pseudorange_bound(references_m, ap_m,
-                                           std::vector<double>(references_m.size(), 1.0), 2);
-    return b.bounded ? b.horizontal_rmse_m : crlb::kUnbounded;
-}
-
 double ApSolution::offset_rel_ns(hal::UtcTime t) const {
     return (b0_m + b1_mps * hal::seconds_of(hal::to_ns(t) - hal::to_ns(t0_utc))) / kMPerNs;
 }

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "engine/wifi/locate_common.hpp"
-#include "engine/wifi/waploc.hpp"
+#include "engine/wifi/waploc_solve.hpp"
 #include "hal/time.hpp"
 
 namespace seampos::engine::waploc_detail {
