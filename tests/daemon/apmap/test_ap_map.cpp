@@ -57,7 +57,7 @@ TEST(ApMapJson, ClassFirstApsInBssidOrderAllFields) {
     EXPECT_EQ(ap["hdop"], e.hdop);
     EXPECT_EQ(ap["references"], e.reference_count);
     EXPECT_EQ(ap["outliers"], e.outlier_count);
-    EXPECT_EQ(ap["devices"], nlohmann::json(e.devices));
+    EXPECT_EQ(ap["devices"], nlohmann::ordered_json(e.devices));
     // Same map, same bytes, whatever order the entries come in.
     std::vector<ApMapEntry> reversed{entries[1], entries[0]};
     EXPECT_EQ(encode_apmap(reversed).dump(), j.dump());
