@@ -108,8 +108,12 @@ def row_values(evaluations, label, key):
     return out
 
 
+def has_ap_rows(evaluations):
+    return any(r["metric"].startswith("ap_") for r in evaluations[0].get("thesis", []))
+
+
 def table41(runs, out):
-    out.append("## Table 4-1: AP location error (thesis statistic)\n")
+    out.append("## AP location error (Table 4-1's statistic)\n")
     out.append("Mean and std (m, horizontal) over every AP's final estimate, pooled over the seeds; "
                "availability: the share of (seed, AP) with an estimate. Located-only: the mean over "
                "(device, AP, second) samples of APs that count as located, averaged over seeds; "
@@ -118,9 +122,11 @@ def table41(runs, out):
                "| availability | located-only mean | within-run std |")
     out.append("|---|---|---|---|---|---|---|---|---|---|")
     for (scenario, config), evaluations in sorted(runs.items(), key=run_order):
-        if not scenario.startswith("table4-1"):
+        if not has_ap_rows(evaluations):
             continue
         for label, metrics in thesis_rows(evaluations).items():
+            if not any(m.startswith("ap_") for m in metrics):
+                continue
             mu, sd, avail, _ = pooled_final(evaluations, label)
             located = mean_se(row_values(evaluations, label, "located_only"))[0]
             within = mean_se(row_values(evaluations, label, "within_run_std_m"))[0]
@@ -148,10 +154,11 @@ def positioning(runs, out):
     out.append("|---|---|---|---|---|---|---|---|---|---|")
     for (scenario, config), evaluations in sorted(runs.items(), key=run_order):
         if scenario.startswith("table4-1"):
-            continue
+            continue  # the AP table holds them; their fixes are GNSS outdoors
         wifi = [group(e, ["by_module", "wifi"]) for e in evaluations]
         overall = [e.get("overall", {}) for e in evaluations]
-        thesis = "; ".join(f"{r['metric']} {r['thesis']}" for r in evaluations[0].get("thesis", [])) or "–"
+        thesis = "; ".join(f"{r['metric']} {r['thesis']}" for r in evaluations[0].get("thesis", [])
+                           if not r["metric"].startswith("ap_")) or "–"
         cells = [mean_se([g.get(k) for g in wifi]) for k in ("std_m", "rmse_m", "availability", "crlb_ratio",
                                                             "nees_per_dof")]
         cells += [mean_se([g.get(k) for g in overall]) for k in ("rmse_m", "availability")]
@@ -182,7 +189,10 @@ def main():
             "time* are config/deploy/ files, a deployment that knows its APs' clocks are synced, "
             "with real-world values (docs/configuration.md \"Deployment files\"); *oracle* writes "
             "the scenario's generating parameters into the engine, a matched-model study that is "
-            "never the headline. No configuration reads truth or the simulator's constants.", ""]
+            "never the headline. No configuration reads truth or the simulator's constants.", "",
+            "Not yet here: a bound for the AP rows computed from the truth and the world's model "
+            "(the locator's own information, eval's `ap_crlb_m`, is not a lower bound and is left "
+            "out), and worlds that depart from the engine's model (the mismatch study).", ""]
     table41(runs, out)
     positioning(runs, out)
     print("\n".join(out))
