@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "hal/counter_list.hpp"
 #include "hal/measurement.hpp"
 #include "hal/time.hpp"
 
@@ -32,7 +33,10 @@ public:
                         std::span<const char> bytes) = 0;
 };
 
-using Counters = std::vector<std::pair<std::string, std::uint64_t>>;
+// A source's counters as it lists them itself (name, value, one-line meaning):
+// STATUS shows each under its name, so a counter a driver adds reaches clients
+// without the daemon naming it.
+using Counters = CounterList;
 
 class Source {
 public:

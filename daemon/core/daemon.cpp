@@ -411,8 +411,11 @@ std::string Daemon::status_response() {
     if (recorder_) {
         const auto& w = recorder_->counters();
         s.sources.push_back({"recorder:" + recorder_->dir().string(), true, false,
-                             {{"records", w.records}, {"bytes", w.bytes},
-                              {"dropped", w.dropped}, {"write_errors", w.write_errors}}});
+                             {{"records", w.records, "records written"},
+                              {"bytes", w.bytes, "bytes written"},
+                              {"dropped", w.dropped,
+                               "records a stream cannot hold (unsupported, bad line, bad packet), dropped"},
+                              {"write_errors", w.write_errors, "writes that failed"}}});
     }
     protocol::append_counters(s.engine, engine::list_counters(engine_->counters()));
     s.clocks = clock_statuses();

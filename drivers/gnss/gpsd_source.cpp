@@ -129,13 +129,17 @@ void GpsdSource::on_open_wake(hal::MonoTime now) {
 }
 
 hal::Counters GpsdSource::counters() const {
-    return {{"connects", reconnect().successes()},
-            {"connect_failures", reconnect().failures()},
-            {"losses", reconnect().losses()},
-            {"lines", lines_},
-            {"fixes", fixes_},       {"skies", skies_},
-            {"gsts", gsts_},         {"nmea_lines", nmea_lines_},
-            {"gpsd_errors", gpsd_errors_}, {"dropped", dropped_}};
+    return {{"connects", reconnect().successes(),
+             "the connection to gpsd was made (the first time and after each loss)"},
+            {"connect_failures", reconnect().failures(), "a connection to gpsd failed; retried with backoff"},
+            {"losses", reconnect().losses(), "the connection to gpsd went away; reconnected with backoff"},
+            {"lines", lines_, "complete lines read"},
+            {"fixes", fixes_, "GNSS fixes emitted"},
+            {"skies", skies_, "satellite views emitted"},
+            {"gsts", gsts_, "GST error estimates read"},
+            {"nmea_lines", nmea_lines_, "NMEA lines gpsd passed through"},
+            {"gpsd_errors", gpsd_errors_, "ERROR objects or unparsable JSON from gpsd"},
+            {"dropped", dropped_, "reports dropped (not a usable fix, or out of order)"}};
 }
 
 const std::array<std::string_view, 3> kGpsdOptionKeys{"host", "port", "ep_errors"};

@@ -105,17 +105,18 @@ void NmeaStreamDecoder::reset_framing() {
 hal::Counters NmeaStreamDecoder::counter_list() const {
     const NmeaStreamCounters& c = counters_;
     return {
-        {"lines", c.lines},
-        {"sentences_ok", c.sentences_ok},
-        {"dropped_no_checksum", c.dropped_no_checksum},
-        {"dropped_bad_checksum", c.dropped_bad_checksum},
-        {"dropped_overlong", c.dropped_overlong},
-        {"dropped_not_nmea", c.dropped_not_nmea},
-        {"dropped_malformed", c.dropped_malformed},
-        {"ignored_unsupported", c.ignored_unsupported},
-        {"dropped_epoch_overflow", assembler_.dropped_sentences()},
-        {"fixes", c.fixes},
-        {"skies", c.skies},
+        {"lines", c.lines, "complete lines read"},
+        {"sentences_ok", c.sentences_ok, "NMEA sentences with a good checksum, decoded"},
+        {"dropped_no_checksum", c.dropped_no_checksum, "sentences without a *hh checksum, dropped"},
+        {"dropped_bad_checksum", c.dropped_bad_checksum, "sentences whose checksum did not match, dropped"},
+        {"dropped_overlong", c.dropped_overlong, "lines longer than NMEA allows, dropped"},
+        {"dropped_not_nmea", c.dropped_not_nmea, "lines that are not NMEA ($ or ! first), dropped"},
+        {"dropped_malformed", c.dropped_malformed, "sentences with a good checksum but bad fields, dropped"},
+        {"ignored_unsupported", c.ignored_unsupported, "well-formed sentences of a type no decoder uses"},
+        {"dropped_epoch_overflow", assembler_.dropped_sentences(),
+         "sentences dropped because one epoch held too many"},
+        {"fixes", c.fixes, "GNSS fixes emitted"},
+        {"skies", c.skies, "satellite views emitted"},
     };
 }
 

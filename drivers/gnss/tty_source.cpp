@@ -120,11 +120,14 @@ void TtySource::on_open_wake(hal::MonoTime now) {
 }
 
 hal::Counters TtySource::counters() const {
-    hal::Counters out{{"opens", reconnect().successes()},
-                      {"open_failures", reconnect().failures()},
-                      {"losses", reconnect().losses()},
-                      {"bytes", bytes_},
-                      {"silence_flushes", silence_flushes_}};
+    hal::Counters out{
+        {"opens", reconnect().successes(), "the device was opened (the first time and after each loss)"},
+        {"open_failures", reconnect().failures(), "an open failed; retried with backoff"},
+        {"losses", reconnect().losses(),
+         "an open device went away (read error, hang-up, removal); reopened with backoff"},
+        {"bytes", bytes_, "bytes read from the device"},
+        {"silence_flushes", silence_flushes_,
+         "an epoch was closed because the receiver went quiet after it"}};
     for (auto& c : decoder_.counter_list()) out.push_back(std::move(c));
     return out;
 }

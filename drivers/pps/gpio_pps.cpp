@@ -89,11 +89,14 @@ void GpioPpsSource::on_readable(hal::MonoTime now) {
 }
 
 hal::Counters GpioPpsSource::counters() const {
-    return {{"opens", reconnect().successes()},
-            {"open_failures", reconnect().failures()},
-            {"losses", reconnect().losses()},
-            {"edges", edges_},
-            {"realtime_stamps", realtime_stamps_}, {"stale_edges", stale_edges_}};
+    return {{"opens", reconnect().successes(), "the device was opened (the first time and after each loss)"},
+            {"open_failures", reconnect().failures(), "an open failed; retried with backoff"},
+            {"losses", reconnect().losses(),
+             "an open device went away (read error, hang-up, removal); reopened with backoff"},
+            {"edges", edges_, "PPS edges emitted"},
+            {"realtime_stamps", realtime_stamps_,
+             "edges the kernel stamped with CLOCK_REALTIME, converted to monotonic"},
+            {"stale_edges", stale_edges_, "edges older than the last one emitted, dropped"}};
 }
 
 const std::array<std::string_view, 2> kGpioPpsOptionKeys{"chip", "line"};

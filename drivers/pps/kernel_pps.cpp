@@ -136,14 +136,17 @@ void KernelPpsSource::on_open_wake(hal::MonoTime now) {
 }
 
 hal::Counters KernelPpsSource::counters() const {
-    return {{"opens", reconnect().successes()},
-            {"open_failures", reconnect().failures()},
-            {"losses", reconnect().losses()},
-            {"edges", edges_},
-            {"missed_edges", sequence_.missed()},
-            {"sequence_restarts", sequence_.restarts()},
-            {"stale_edges", stale_edges_},
-            {"fetch_errors", fetch_errors_}};
+    return {{"opens", reconnect().successes(), "the device was opened (the first time and after each loss)"},
+            {"open_failures", reconnect().failures(), "an open failed; retried with backoff"},
+            {"losses", reconnect().losses(),
+             "an open device went away (read error, hang-up, removal); reopened with backoff"},
+            {"edges", edges_, "PPS edges emitted"},
+            {"missed_edges", sequence_.missed(),
+             "edges the kernel counted that were never fetched (sequence gaps)"},
+            {"sequence_restarts", sequence_.restarts(),
+             "the kernel PPS sequence number went backwards (device reset)"},
+            {"stale_edges", stale_edges_, "edges older than the last one emitted, dropped"},
+            {"fetch_errors", fetch_errors_, "PPS_FETCH ioctls that failed"}};
 }
 
 const std::array<std::string_view, 1> kKernelPpsOptionKeys{"path"};

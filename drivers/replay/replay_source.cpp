@@ -173,30 +173,34 @@ void ReplaySource::finish() {
 }
 
 hal::Counters ReplaySource::counters() const {
-    hal::Counters out{{"records", static_cast<std::uint64_t>(next_)},
-                      {"records_total", static_cast<std::uint64_t>(timeline_.size())},
-                      {"bad_records", report_.bad},
-                      {"pps_edges", pps_edges_}};
+    hal::Counters out{{"records", static_cast<std::uint64_t>(next_), "records replayed"},
+                      {"records_total", static_cast<std::uint64_t>(timeline_.size()),
+                       "records in the recording for this device"},
+                      {"bad_records", report_.bad, "records that did not parse, skipped"},
+                      {"pps_edges", pps_edges_, "PPS edges replayed"}};
     for (auto& c : decoder_->counter_list()) out.push_back(std::move(c));
     if (has_wifi_) {
         const wifi::FrameCounters& w = wifi_counters_;
-        out.insert(out.end(), {{"wifi_frames", w.frames},
-                               {"wifi_beacons", w.beacons},
-                               {"wifi_not_beacon", w.not_beacon},
-                               {"wifi_bad_radiotap", w.bad_radiotap},
-                               {"wifi_truncated", w.truncated},
-                               {"wifi_bad_fcs", w.bad_fcs},
-                               {"wifi_bad_vendor_ie", w.bad_vendor_ie},
-                               {"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U}});
+        out.insert(out.end(),
+                   {{"wifi_frames", w.frames, "802.11 frames read from wifi.pcap"},
+                    {"wifi_beacons", w.beacons, "beacons decoded and emitted"},
+                    {"wifi_not_beacon", w.not_beacon, "frames that are not beacons, ignored"},
+                    {"wifi_bad_radiotap", w.bad_radiotap, "frames with a malformed radiotap header, dropped"},
+                    {"wifi_truncated", w.truncated, "frames shorter than their headers say, dropped"},
+                    {"wifi_bad_fcs", w.bad_fcs, "frames whose FCS failed, dropped"},
+                    {"wifi_bad_vendor_ie", w.bad_vendor_ie,
+                     "beacons with a malformed seampos vendor element (its timing ignored)"},
+                    {"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U,
+                     "1 when wifi.pcap ends inside a record (the frames before it are kept)"}});
     }
     if (has_ftm_) {
         const wifi::nl80211::FtmPcapCounters& c = ftm_counters_;
-        out.insert(out.end(), {{"ftm_records", c.records},
-                               {"ftm_results", c.results},
-                               {"ftm_ranges", ftm_ranges_emitted_},
-                               {"ftm_ranges_total", c.ranges},
-                               {"ftm_failed_peers", c.failed_peers},
-                               {"ftm_bad_records", c.bad_records}});
+        out.insert(out.end(), {{"ftm_records", c.records, "netlink records read from ftm.pcap"},
+                               {"ftm_results", c.results, "FTM result messages among them"},
+                               {"ftm_ranges", ftm_ranges_emitted_, "ranges emitted"},
+                               {"ftm_ranges_total", c.ranges, "ranges in the file for this device"},
+                               {"ftm_failed_peers", c.failed_peers, "per-peer results that carried no range"},
+                               {"ftm_bad_records", c.bad_records, "records that did not parse, skipped"}});
     }
     return out;
 }

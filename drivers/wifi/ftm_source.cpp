@@ -261,12 +261,18 @@ void FtmSource::tap(hal::MonoTime t, std::span<const std::uint8_t> bytes) {
 
 hal::Counters FtmSource::counters() const {
     const FtmCounters& c = counters_;
-    return {{"requests", c.requests},         {"request_errors", c.request_errors},
-            {"results", c.results},           {"ranges", c.ranges},
-            {"failed_peers", c.failed_peers}, {"completions", c.completions},
-            {"timeouts", c.timeouts},         {"stale_results", c.stale_results},
-            {"bad_messages", c.bad_messages}, {"skipped_intervals", c.skipped_intervals},
-            {"open_failures", reconnect().failures()}};
+    return {{"requests", c.requests, "FTM measurement requests sent to nl80211"},
+            {"request_errors", c.request_errors, "FTM requests the kernel refused"},
+            {"results", c.results, "FTM result messages received"},
+            {"ranges", c.ranges, "ranges emitted"},
+            {"failed_peers", c.failed_peers, "per-peer results that carried no range"},
+            {"completions", c.completions, "measurement sessions the kernel reported complete"},
+            {"timeouts", c.timeouts, "sessions given up after timeout_s with no completion"},
+            {"stale_results", c.stale_results, "results of a session no longer current, dropped"},
+            {"bad_messages", c.bad_messages, "netlink messages that did not parse, dropped"},
+            {"skipped_intervals", c.skipped_intervals,
+             "intervals skipped because the previous session was still running"},
+            {"open_failures", reconnect().failures(), "an open failed; retried with backoff"}};
 }
 
 // ---- registry ----

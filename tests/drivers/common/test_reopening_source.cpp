@@ -39,7 +39,7 @@ public:
     std::string name() const override { return "scripted:dev0"; }
     int fd() const override { return -1; }
     void on_readable(hal::MonoTime) override {}
-    hal::Counters counters() const override { return {{"opens", reconnect().successes()}}; }
+    hal::Counters counters() const override { return {{"opens", reconnect().successes(), "opened"}}; }
     bool is_open() const override { return open_; }
     void go_away(hal::MonoTime now) { lose(now, "gone"); }
 

@@ -33,7 +33,9 @@ struct Tap final : hal::RawTap {
 };
 
 std::map<std::string, std::uint64_t> as_map(const hal::Counters& c) {
-    return {c.begin(), c.end()};
+    std::map<std::string, std::uint64_t> out;
+    for (const auto& entry : c) out.emplace(entry.name, entry.value);
+    return out;
 }
 
 const std::string kRmc1 = framed("GPRMC,093802,A,5213.1439,N,02100.6511,E,000.0,226.0,160305,004.2,E,D");

@@ -165,9 +165,9 @@ TEST(KernelPpsSource, MissingDeviceIsReportedOnceAndRetriedWithBackoff) {
     EXPECT_NE(events[0].detail.find("No such file"), std::string::npos) << events[0].detail;
     // An early wake-up does nothing.
     src.on_wake(now - std::chrono::milliseconds(1));
-    for (const auto& [k, v] : src.counters()) {
-        if (k == "open_failures") {
-            EXPECT_EQ(v, 5U);
+    for (const auto& c : src.counters()) {
+        if (c.name == "open_failures") {
+            EXPECT_EQ(c.value, 5U);
         }
     }
 }

@@ -49,8 +49,8 @@ inline std::string read_file(const std::filesystem::path& p) {
 }
 
 inline std::uint64_t counter(const hal::Counters& cs, const std::string& name) {
-    for (const auto& [k, v] : cs) {
-        if (k == name) return v;
+    for (const auto& c : cs) {
+        if (c.name == name) return c.value;
     }
     ADD_FAILURE() << "no counter " << name;
     return 0;

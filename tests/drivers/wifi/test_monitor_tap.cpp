@@ -213,6 +213,6 @@ TEST(MonitorTap, CaptureThroughput) {
                 "(kernel drops %llu)\n",
                 written, frame.size(), static_cast<unsigned long long>(received), s,
                 static_cast<double>(received) / s,
-                static_cast<unsigned long long>(src.counters()[7].second));
+                static_cast<unsigned long long>(src.counters()[7].value));
     EXPECT_GT(received, kFrames / 2);
 }
