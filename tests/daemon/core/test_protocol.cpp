@@ -234,7 +234,7 @@ TEST(Encode, PollDevicesWatchStatusError) {
 
     proto::StatusSnapshot s;
     s.uptime_s = 2.5;
-    s.sources.push_back({"tty:gnss0", true, false, {{"lines", 42}}});
+    s.sources.push_back({"tty:gnss0", true, false, {{"lines", 42, "complete lines read"}}});
     s.engine = {{"fixes", 7}};
     s.clients.dropped_stalled = 3;
     const json st = parse_line(proto::encode_status(s));

@@ -116,7 +116,7 @@ TEST(ReopeningSource, LostDeviceIsClosedAndRetriedAfterMinBackoff) {
     EXPECT_EQ(log.events[1].kind, Kind::Lost);
     EXPECT_EQ(log.events[1].detail, "gone");
     EXPECT_EQ(log.events[2].kind, Kind::Recovered);
-    EXPECT_EQ(src.counters().front().second, 2u);
+    EXPECT_EQ(src.counters().front().value, 2u);
 }
 
 TEST(UniqueFd, ClosesOnDestructionAndMovesOwnership) {

@@ -184,12 +184,12 @@ TEST(GpsdLive, FixesThroughRealGpsdSurviveItsRestart) {
         << "fixes after restart: " << sink.positioned() - before;
     expect_mt3339_position(sink);
     EXPECT_FALSE(sink.skies.empty()) << "the log's GSV cycles come back as SKY";
-    for (const auto& [k, v] : src.counters()) {
-        if (k == "connects") {
-            EXPECT_EQ(v, 2U);
+    for (const auto& c : src.counters()) {
+        if (c.name == "connects") {
+            EXPECT_EQ(c.value, 2U);
         }
-        if (k == "losses") {
-            EXPECT_EQ(v, 1U);
+        if (c.name == "losses") {
+            EXPECT_EQ(c.value, 1U);
         }
     }
 }
