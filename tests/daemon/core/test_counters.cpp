@@ -51,7 +51,11 @@ void expect_complete_list(const char* what) {
         EXPECT_TRUE(names.insert(std::string(entry.name)).second) << what << ": " << entry.name << " twice";
         EXPECT_FALSE(entry.meaning.empty()) << what << ": " << entry.name;
         EXPECT_EQ(entry.meaning.find('\n'), std::string_view::npos) << what << ": " << entry.name;
-        EXPECT_NE(doc.find("`" + std::string(entry.name) + "`"), std::string::npos)
+        // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict on
+        // `"literal" + std::string` (GCC bug 105651).
+        std::string quoted("`");
+        quoted.append(entry.name).append("`");
+        EXPECT_NE(doc.find(quoted), std::string::npos)
             << what << ": " << entry.name << " is not in docs/socket-api.md";
     }
     EXPECT_EQ(seen.size(), kFields) << what << ": a field is listed twice or not at all";

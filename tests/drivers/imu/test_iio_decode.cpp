@@ -52,7 +52,9 @@ namespace {
 
 IioChannel channel(const char* type, std::size_t offset) {
     IioChannel ch;
-    ch.name = "c";
+    // Filled, not copied from a literal: GCC 12 at -O3 reports a false
+    // -Wrestrict on assigning a short literal to a std::string (GCC bug 105651).
+    ch.name.assign(1, 'c');
     ch.type = *parse_scan_type(type);
     ch.byte_offset = offset;
     return ch;

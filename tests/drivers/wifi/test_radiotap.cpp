@@ -151,7 +151,14 @@ struct Builder {
     }
     Bytes done() const {
         const std::size_t n = b.size();
-        Bytes out{0, 0, static_cast<std::uint8_t>(n), static_cast<std::uint8_t>(n >> 8)};
+        // Reserved before the first byte: GCC 12 at -O3 reports a false
+        // -Warray-bounds on a vector grown from a braced list, then inserted into.
+        Bytes out;
+        out.reserve(n);
+        for (const std::uint8_t x : {std::uint8_t{0}, std::uint8_t{0}, static_cast<std::uint8_t>(n),
+                                     static_cast<std::uint8_t>(n >> 8)}) {
+            out.push_back(x);
+        }
         out.insert(out.end(), b.begin() + 4, b.end());
         return out;
     }
