@@ -180,18 +180,9 @@ hal::Counters ReplaySource::counters() const {
                       {"pps_edges", pps_edges_, "PPS edges replayed"}};
     for (auto& c : decoder_->counter_list()) out.push_back(std::move(c));
     if (has_wifi_) {
-        const wifi::FrameCounters& w = wifi_counters_;
-        out.insert(out.end(),
-                   {{"wifi_frames", w.frames, "802.11 frames read from wifi.pcap"},
-                    {"wifi_beacons", w.beacons, "beacons decoded and emitted"},
-                    {"wifi_not_beacon", w.not_beacon, "frames that are not beacons, ignored"},
-                    {"wifi_bad_radiotap", w.bad_radiotap, "frames with a malformed radiotap header, dropped"},
-                    {"wifi_truncated", w.truncated, "frames shorter than their headers say, dropped"},
-                    {"wifi_bad_fcs", w.bad_fcs, "frames whose FCS failed, dropped"},
-                    {"wifi_bad_vendor_ie", w.bad_vendor_ie,
-                     "beacons with a malformed seampos vendor element (its timing ignored)"},
-                    {"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U,
-                     "1 when wifi.pcap ends inside a record (the frames before it are kept)"}});
+        for (auto& c : wifi::list_counters(wifi_counters_, true)) out.push_back(c);
+        out.push_back({"wifi_pcap_truncated_tail", wifi_truncated_tail_ ? 1U : 0U,
+                       "1 when wifi.pcap ends inside a record (the frames before it are kept)"});
     }
     if (has_ftm_) {
         const wifi::nl80211::FtmPcapCounters& c = ftm_counters_;

@@ -2,6 +2,9 @@
 
 #include <zlib.h>
 
+#include <array>
+#include <string_view>
+
 #include "drivers/wifi/beacon.hpp"
 #include "drivers/common/le_bytes.hpp"
 #include "drivers/wifi/radiotap.hpp"
@@ -82,6 +85,39 @@ std::optional<hal::WifiBeacon> decode_monitor_frame(std::span<const std::uint8_t
     }
     ++counters.beacons;
     return to_beacon(rt.header, b.beacon, t_rx, device);
+}
+
+namespace {
+
+struct FrameCounterInfo {
+    std::string_view name;
+    std::string_view prefixed_name;
+    std::uint64_t FrameCounters::*field;
+    std::string_view meaning;
+};
+
+constexpr std::array<FrameCounterInfo, 7> kFrameCounterInfo{{
+    {"frames", "wifi_frames", &FrameCounters::frames, "802.11 frames read"},
+    {"beacons", "wifi_beacons", &FrameCounters::beacons, "beacons decoded and emitted"},
+    {"not_beacon", "wifi_not_beacon", &FrameCounters::not_beacon, "frames that are not beacons, ignored"},
+    {"bad_radiotap", "wifi_bad_radiotap", &FrameCounters::bad_radiotap,
+     "frames with a malformed radiotap header, dropped"},
+    {"truncated", "wifi_truncated", &FrameCounters::truncated,
+     "frames shorter than their headers say, dropped"},
+    {"bad_fcs", "wifi_bad_fcs", &FrameCounters::bad_fcs, "frames whose FCS failed, dropped"},
+    {"bad_vendor_ie", "wifi_bad_vendor_ie", &FrameCounters::bad_vendor_ie,
+     "beacons with a malformed seampos vendor element (its timing ignored)"},
+}};
+
+}  // namespace
+
+hal::CounterList list_counters(const FrameCounters& c, bool prefixed) {
+    hal::CounterList out;
+    out.reserve(kFrameCounterInfo.size());
+    for (const auto& info : kFrameCounterInfo) {
+        out.push_back({prefixed ? info.prefixed_name : info.name, c.*info.field, info.meaning});
+    }
+    return out;
 }
 
 }  // namespace seampos::drivers::wifi

@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include "hal/counter_list.hpp"
 #include "hal/wifi.hpp"
 
 namespace seampos::drivers::wifi {
@@ -22,6 +23,11 @@ struct FrameCounters {
     std::uint64_t bad_fcs = 0;        // radiotap flags a bad FCS, or the CRC-32 we check does not match
     std::uint64_t bad_vendor_ie = 0;  // a seampos vendor IE with the wrong length or version (beacon kept)
 };
+
+// The decoder's counters with their meanings, for a source's counters(): as
+// "frames", "beacons", ... (the monitor source), or `prefixed` as "wifi_frames",
+// ... (the replay source, beside its other streams).
+hal::CounterList list_counters(const FrameCounters& c, bool prefixed = false);
 
 std::optional<hal::WifiBeacon> decode_monitor_frame(std::span<const std::uint8_t> frame,
                                                     hal::MonoTime t_rx, const std::string& device,

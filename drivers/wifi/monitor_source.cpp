@@ -266,20 +266,15 @@ void MonitorSource::teardown() {
 }
 
 hal::Counters MonitorSource::counters() const {
-    return {
-        {"frames", frames_.frames, "802.11 frames read"},
-        {"beacons", frames_.beacons, "beacons decoded and emitted"},
-        {"not_beacon", frames_.not_beacon, "frames that are not beacons, ignored"},
-        {"bad_radiotap", frames_.bad_radiotap, "frames with a malformed radiotap header, dropped"},
-        {"truncated", frames_.truncated, "frames shorter than their headers say, dropped"},
-        {"bad_fcs", frames_.bad_fcs, "frames whose FCS failed, dropped"},
-        {"bad_vendor_ie", frames_.bad_vendor_ie,
-         "beacons with a malformed seampos vendor element (its timing ignored)"},
-        {"kernel_drops", kernel_drops_, "frames the kernel dropped before we read them (PACKET_STATISTICS)"},
-        {"read_errors", read_errors_, "socket reads that failed"},
-        {"no_timestamp", no_timestamp_, "frames without a radiotap timestamp (kernel time used)"},
-        {"hops", hops_, "channel hops made"},
-        {"hop_errors", hop_errors_, "channel hops the kernel refused"}};
+    hal::Counters out = list_counters(frames_);
+    out.insert(
+        out.end(),
+        {{"kernel_drops", kernel_drops_, "frames the kernel dropped before we read them (PACKET_STATISTICS)"},
+         {"read_errors", read_errors_, "socket reads that failed"},
+         {"no_timestamp", no_timestamp_, "frames without a radiotap timestamp (kernel time used)"},
+         {"hops", hops_, "channel hops made"},
+         {"hop_errors", hop_errors_, "channel hops the kernel refused"}});
+    return out;
 }
 
 // ---- registry ----

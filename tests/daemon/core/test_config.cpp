@@ -436,11 +436,9 @@ TEST(ConfigDeploy, DeploymentFilesParseAndChangeOnlyTheSyncedAps) {
         const Config c = seampos::daemon::load_config(entry.path());
         EXPECT_TRUE(c.warnings.empty()) << entry.path();
         EXPECT_GT(c.engine.wifi.synced_aps.offset_sigma_ns, 0.0) << entry.path();
-        Config rest = c;
-        rest.engine.wifi.synced_aps = Config{}.engine.wifi.synced_aps;
-        EXPECT_EQ(rest.engine.wifi.locator.fix_error_correlation_s,
-                  Config{}.engine.wifi.locator.fix_error_correlation_s) << entry.path();
-        EXPECT_EQ(rest.daemon.socket, Config{}.daemon.socket) << entry.path();
+        EXPECT_EQ(c.engine.wifi.locator.fix_error_correlation_s, Config{}.engine.wifi.locator.fix_error_correlation_s)
+            << entry.path();
+        EXPECT_EQ(c.daemon.socket, Config{}.daemon.socket) << entry.path();
     }
     EXPECT_GE(files, 2);
 }
